@@ -1,0 +1,56 @@
+cmake_minimum_required(VERSION 3.25)
+project(loopsim VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(LOOPSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(LOOPSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+set(LOOPSIM_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
+    "Folder with the paper, external URDF files and reference data (tests that need it are skipped when absent)")
+
+if(LOOPSIM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+# Every dependency comes from a Debian 12 package; a missing one stops the configure step with the
+# package to install (tools/setup installs them all).
+macro(loopsim_require pkg debian)
+  find_package(${pkg} ${ARGN} QUIET)
+  if(NOT ${pkg}_FOUND)
+    message(FATAL_ERROR "loopsim needs ${pkg}: install the Debian package '${debian}' (or run tools/setup)")
+  endif()
+endmacro()
+
+loopsim_require(Eigen3 libeigen3-dev 3.4 NO_MODULE)
+loopsim_require(urdfdom liburdfdom-dev)
+loopsim_require(console_bridge libconsole-bridge-dev)
+loopsim_require(tinyxml2 libtinyxml2-dev)
+loopsim_require(yaml-cpp libyaml-cpp-dev)
+loopsim_require(nlohmann_json nlohmann-json3-dev)
+loopsim_require(CLI11 libcli11-dev)
+loopsim_require(assimp libassimp-dev)
+loopsim_require(PNG libpng-dev)
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(OSMESA QUIET IMPORTED_TARGET osmesa)
+endif()
+if(NOT OSMESA_FOUND)
+  message(FATAL_ERROR "loopsim needs OSMesa for off-screen rendering: install the Debian package 'libosmesa6-dev' (or run tools/setup)")
+endif()
+
+add_subdirectory(src)
+add_subdirectory(tools)
+
+if(LOOPSIM_BUILD_TESTS)
+  loopsim_require(GTest libgtest-dev)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

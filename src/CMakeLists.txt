@@ -1,0 +1,19 @@
+# loopsim::core — the library. Layers (arrows point down): common → model → dynamics → solver;
+# parse/ and io/ on the side. Only parse/urdf.cpp sees urdfdom and tinyxml2.
+add_library(loopsim_core
+  model/joint_type.cpp
+  model/model.cpp
+  model/model_builder.cpp
+  parse/resource_path.cpp
+  parse/urdf.cpp
+  dynamics/kinematics.cpp
+  dynamics/constraints.cpp
+  solver/assembly.cpp
+  solver/mobility.cpp
+)
+add_library(loopsim::core ALIAS loopsim_core)
+target_include_directories(loopsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(loopsim_core
+  PUBLIC Eigen3::Eigen
+  PRIVATE ${urdfdom_LIBRARIES} tinyxml2::tinyxml2)
+target_include_directories(loopsim_core PRIVATE ${urdfdom_INCLUDE_DIRS})

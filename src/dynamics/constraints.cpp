@@ -1,0 +1,179 @@
+#include "dynamics/constraints.hpp"
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+namespace loopsim {
+
+namespace {
+
+using Row6 = Eigen::Matrix<double, 1, 6>;
+using Jac3 = Eigen::Matrix<double, 3, 6>;
+
+struct BodyFrame {
+  Mat3 A = Mat3::Identity();
+  Vec3 r = Vec3::Zero();
+  bool ground = true;
+};
+
+BodyFrame frame_of(const VecX& q, int b) {
+  if (b == kGround) return {};
+  return {body_quaternion(q, b).normalized().toRotationMatrix(), body_position(q, b), false};
+}
+
+// World point r + A s and its 3×6 Jacobian [I, −A[s]×].
+Vec3 point(const BodyFrame& F, const Vec3& s, Jac3* J) {
+  const Vec3 As = F.A * s;
+  if (J) {
+    J->leftCols<3>().setIdentity();
+    J->rightCols<3>() = -F.A * skew(s);
+  }
+  return F.r + As;
+}
+
+// World vector A a and its 3×3 Jacobian wrt δθ: −A[a]×.
+Vec3 vector(const BodyFrame& F, const Vec3& a, Mat3* J) {
+  if (J) *J = -F.A * skew(a);
+  return F.A * a;
+}
+
+// Accumulates a 1×6 block of body slot `slot` of row `row` into the sparse values.
+inline void add(RowSparse* jac, int row, int slot, const Row6& g) {
+  if (!jac || slot < 0) return;
+  double* v = jac->valuePtr() + jac->outerIndexPtr()[row] + 6 * slot;
+  for (int k = 0; k < 6; ++k) v[k] += g(k);
+}
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+}  // namespace
+
+RowSparse make_constraint_jacobian(const Model& model) {
+  const int nc = model.ncn();
+  RowSparse J(nc, model.ngc());
+  std::vector<int> per_row(nc);
+  for (int r = 0; r < nc; ++r) per_row[r] = 6 * (model.row_ptr[r + 1] - model.row_ptr[r]);
+  J.reserve(per_row);
+  for (int r = 0; r < nc; ++r)
+    for (int k = model.row_ptr[r]; k < model.row_ptr[r + 1]; ++k)
+      for (int c = 0; c < 6; ++c) J.insert(r, 6 * model.row_bodies[k] + c) = 0.0;
+  J.makeCompressed();
+  return J;
+}
+
+ConstraintWorkspace::ConstraintWorkspace(const Model& model)
+    : angle_reference(model.joints.size(), std::numeric_limits<double>::quiet_NaN()) {}
+
+double joint_coordinate(const Model& model, int joint, const VecX& q, double reference, Row6* g_p, Row6* g_s) {
+  const Joint& j = model.joints[joint];
+  const BodyFrame P = frame_of(q, j.body_p), S = frame_of(q, j.body_s);
+  const Mat3 C = frame_with_z_axis(j.axis);  // f, g, h in the joint frame
+  if (j.type == JointType::Prismatic) {
+    Jac3 Jo_p, Jo_s;
+    Mat3 Jh;
+    const Vec3 o_p = point(P, j.X_PJ.p, &Jo_p), o_s = point(S, j.X_SJ.p, &Jo_s);
+    const Vec3 h = vector(P, j.X_PJ.R * C.col(2), &Jh);
+    const Vec3 d = o_s - o_p;
+    if (g_p) {
+      *g_p = -h.transpose() * Jo_p;
+      g_p->rightCols<3>() += d.transpose() * Jh;
+    }
+    if (g_s) *g_s = h.transpose() * Jo_s;
+    return h.dot(d);
+  }
+  // Revolute: θ = atan2(y, x), x = f_p·f_s, y = h_p·(f_p × f_s). With world rotation increments
+  // ω_p, ω_s (dv = ω × v for body-fixed v): dx = (ω_p − ω_s)·c, c = f_p × f_s, and
+  // dy = ω_p·(h_p × c + f_p × (f_s × h_p)) + ω_s·(f_s × (h_p × f_p)); ω = A δθ maps to body axes.
+  const Vec3 f_p = P.A * (j.X_PJ.R * C.col(0));
+  const Vec3 h_p = P.A * (j.X_PJ.R * C.col(2));
+  const Vec3 f_s = S.A * (j.X_SJ.R * C.col(0));
+  const Vec3 c = f_p.cross(f_s);
+  const double x = f_p.dot(f_s), y = h_p.dot(c);
+  double theta = std::atan2(y, x);
+  if (std::isfinite(reference)) theta += kTwoPi * std::round((reference - theta) / kTwoPi);
+  const double n2 = x * x + y * y;
+  const Vec3 dx_p = c, dx_s = -c;
+  const Vec3 dy_p = h_p.cross(c) + f_p.cross(f_s.cross(h_p));
+  const Vec3 dy_s = f_s.cross(h_p.cross(f_p));
+  if (g_p) {
+    g_p->setZero();
+    g_p->rightCols<3>() = ((x * dy_p - y * dx_p) / n2).transpose() * P.A;
+  }
+  if (g_s) {
+    g_s->setZero();
+    g_s->rightCols<3>() = ((x * dy_s - y * dx_s) / n2).transpose() * S.A;
+  }
+  return theta;
+}
+
+void evaluate_constraints(const Model& model, const VecX& q, ConstraintWorkspace& ws, VecX& phi, RowSparse* jac) {
+  phi.resize(model.ncn());
+  if (jac) std::fill(jac->valuePtr(), jac->valuePtr() + jac->nonZeros(), 0.0);
+  for (const ConstraintTerm& t : model.terms) {
+    const int r = t.row;
+    if (t.kind == PrimitiveKind::Coordinate) {
+      const Coupling& c = model.couplings[t.owner];
+      Row6 gl_p, gl_s, gf_p, gf_s;
+      const double ql = joint_coordinate(model, c.leader, q, ws.angle_reference[c.leader], &gl_p, &gl_s);
+      const double qf = joint_coordinate(model, c.follower, q, ws.angle_reference[c.follower], &gf_p, &gf_s);
+      if (model.joints[c.leader].type != JointType::Prismatic) ws.angle_reference[c.leader] = ql;
+      if (model.joints[c.follower].type != JointType::Prismatic) ws.angle_reference[c.follower] = qf;
+      phi(r) = qf - c.ratio * ql - c.offset;
+      add(jac, r, t.slots[0], -c.ratio * gl_p);
+      add(jac, r, t.slots[1], -c.ratio * gl_s);
+      add(jac, r, t.slots[2], gf_p);
+      add(jac, r, t.slots[3], gf_s);
+      continue;
+    }
+    const BodyFrame Fi = frame_of(q, t.bodies[0]), Fj = frame_of(q, t.bodies[1]);
+    switch (t.kind) {
+      case PrimitiveKind::Point: {
+        Jac3 Ji, Jj;
+        const Vec3 d = point(Fj, t.s_j, &Jj) - point(Fi, t.s_i, &Ji);
+        phi.segment<3>(r) = d;
+        for (int k = 0; k < 3; ++k) {
+          add(jac, r + k, t.slots[0], -Ji.row(k));
+          add(jac, r + k, t.slots[1], Jj.row(k));
+        }
+        break;
+      }
+      case PrimitiveKind::Dot1: {
+        Mat3 Ji, Jj;
+        const Vec3 ui = vector(Fi, t.a_i, &Ji), uj = vector(Fj, t.a_j, &Jj);
+        phi(r) = ui.dot(uj);
+        Row6 gi = Row6::Zero(), gj = Row6::Zero();
+        gi.rightCols<3>() = uj.transpose() * Ji;
+        gj.rightCols<3>() = ui.transpose() * Jj;
+        add(jac, r, t.slots[0], gi);
+        add(jac, r, t.slots[1], gj);
+        break;
+      }
+      case PrimitiveKind::Dot2: {
+        Jac3 JPi, JPj;
+        Mat3 Ju;
+        const Vec3 d = point(Fj, t.s_j, &JPj) - point(Fi, t.s_i, &JPi);
+        const Vec3 u = vector(Fi, t.a_i, &Ju);
+        phi(r) = u.dot(d);
+        Row6 gi = -u.transpose() * JPi;
+        gi.rightCols<3>() += d.transpose() * Ju;
+        add(jac, r, t.slots[0], gi);
+        add(jac, r, t.slots[1], u.transpose() * JPj);
+        break;
+      }
+      case PrimitiveKind::Distance: {
+        Jac3 JPi, JPj;
+        const Vec3 d = point(Fj, t.s_j, &JPj) - point(Fi, t.s_i, &JPi);
+        phi(r) = (d.squaredNorm() - t.length * t.length) / (2.0 * t.length);
+        const Eigen::Matrix<double, 1, 3> g = d.transpose() / t.length;
+        add(jac, r, t.slots[0], -g * JPi);
+        add(jac, r, t.slots[1], g * JPj);
+        break;
+      }
+      case PrimitiveKind::Coordinate:
+        break;
+    }
+  }
+}
+
+}  // namespace loopsim

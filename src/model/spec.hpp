@@ -1,0 +1,110 @@
+// RobotSpec: what a model file says, in the file's own terms (links, joints and loop closures
+// between link frames), before any validation of the physics. The URDF parser fills it; the
+// ModelBuilder (model_builder.hpp) checks it and turns it into the immutable Cartesian Model.
+// Keeping this plain record between the two means the parser knows nothing of bodies or
+// constraint rows, and other front ends (a scene that adds a driver, a test) can build models too.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/error.hpp"
+#include "common/math.hpp"
+#include "model/joint_type.hpp"
+
+namespace loopsim {
+
+struct InertialSpec {
+  Transform X_LI;                  // inertial (COM) frame in the link frame
+  double mass = 0.0;               // kg
+  Mat3 inertia = Mat3::Zero();     // kg·m², about the COM, in the inertial frame
+  SourceLocation where;
+};
+
+struct GeometrySpec {
+  enum class Kind { Box, Cylinder, Sphere, Mesh };
+  Kind kind = Kind::Box;
+  Vec3 size = Vec3::Zero();        // box edge lengths (m)
+  double radius = 0.0;             // cylinder, sphere (m)
+  double length = 0.0;             // cylinder, along its z axis (m)
+  std::string mesh_uri;            // as written in the file
+  std::string mesh_path;           // resolved absolute path of an existing file
+  Vec3 scale = Vec3::Ones();       // mesh scale
+};
+
+struct MaterialSpec {
+  std::string name;
+  Eigen::Vector4d rgba{0.7, 0.7, 0.7, 1.0};
+  bool has_color = false;
+  std::string texture;
+};
+
+struct VisualSpec {
+  std::string name;
+  Transform X_LV;                  // visual frame in the link frame
+  GeometrySpec geometry;
+  MaterialSpec material;
+};
+
+struct LinkSpec {
+  std::string name;
+  SourceLocation where;
+  std::optional<InertialSpec> inertial;
+  std::vector<VisualSpec> visuals;
+  std::vector<VisualSpec> collisions;  // kept for later use (contact), not simulated
+};
+
+struct JointLimitsSpec {
+  double lower = 0.0, upper = 0.0;   // rad or m
+  double effort = 0.0, velocity = 0.0;
+};
+
+// A tree joint (<joint>) or a loop closure (<loop> and the other spellings). Both are the same
+// record: a joint frame J fixed in the parent/predecessor link (X_PJ) and the frame fixed in the
+// child/successor link that coincides with J when the joint displacement is zero (X_CJ; identity
+// for tree joints, whose child frame is the joint frame). The type says which relative motion of
+// the two frames is allowed, about/along `axis` (a unit vector in J).
+struct JointSpec {
+  std::string name;
+  SourceLocation where;
+  JointType type = JointType::Fixed;
+  bool is_loop = false;
+  std::string spelling;             // element that declared it: joint, loop, loop_joint, ...
+  std::string parent;               // parent (tree) or predecessor (loop) link
+  std::string child;                // child (tree) or successor (loop) link
+  Transform X_PJ;
+  Transform X_CJ;
+  Vec3 axis = Vec3::UnitX();
+  std::optional<Vec3> axis2;        // universal joints: second axis, fixed in the child/successor
+  double length = 0.0;              // distance constraints (m)
+  std::optional<JointLimitsSpec> limits;
+  double damping = 0.0, friction = 0.0;
+  std::optional<bool> independent;  // URDF+ hint for the choice of independent coordinates
+};
+
+// One row relating two joint coordinates: q_follower = ratio · q_leader + offset.
+// From <mimic> (on the follower joint) or URDF+ <coupling> (leader = the predecessor link's parent
+// joint, follower = the successor link's parent joint).
+struct CouplingSpec {
+  std::string name;
+  SourceLocation where;
+  std::string spelling;             // mimic or coupling
+  std::string leader_joint;         // names of tree joints (mimic)
+  std::string follower_joint;
+  std::string leader_link;          // or links whose parent joints are meant (coupling)
+  std::string follower_link;
+  double ratio = 1.0;
+  double offset = 0.0;
+};
+
+struct RobotSpec {
+  std::string name;
+  std::string file;
+  std::vector<LinkSpec> links;
+  std::vector<JointSpec> joints;    // tree joints, in file order
+  std::vector<JointSpec> loops;     // loop closures, in file order
+  std::vector<CouplingSpec> couplings;
+};
+
+}  // namespace loopsim

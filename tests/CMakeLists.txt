@@ -1,0 +1,21 @@
+include(GoogleTest)
+
+# One helper adds a gtest executable; model and data folders arrive as compile definitions.
+function(loopsim_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE loopsim::core GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    LOOPSIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    LOOPSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
+    LOOPSIM_SHARED_DIR="${LOOPSIM_SHARED_DIR}"
+    LOOPSIM_EXE="$<TARGET_FILE:loopsim>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+loopsim_add_test(test_parse parse/test_urdf_spellings.cpp parse/test_urdf_errors.cpp parse/test_resource_path.cpp)
+loopsim_add_test(test_model model/test_merge.cpp model/test_rows.cpp)
+loopsim_add_test(test_dynamics dynamics/test_constraints.cpp)
+loopsim_add_test(test_solver solver/test_mobility.cpp)
+loopsim_add_test(test_cli cli/test_check.cpp)
+add_dependencies(test_cli loopsim)

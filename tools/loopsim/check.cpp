@@ -1,0 +1,154 @@
+// loopsim check MODEL.urdf [--json] [--strict] [--package-path DIR]...
+// The model as the paper's Table 1 shows it, plus what a user needs to trust it: Grübler's count
+// against the rank of Φ_q, singularity of the zero pose, and every redundant row by name.
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "commands.hpp"
+#include "parse/urdf.hpp"
+#include "solver/mobility.hpp"
+
+namespace loopsim::cli {
+
+namespace {
+
+struct Options {
+  std::string model;
+  bool json = false;
+  bool strict = false;
+  std::vector<std::string> package_path;
+};
+
+struct TypeCount {
+  int count = 0, rows_each = 0, loops = 0;
+};
+
+// Rows grouped by joint type in a fixed order (the paper's table lists types, not joints).
+std::vector<std::pair<std::string, TypeCount>> by_type(const Model& m) {
+  std::map<std::string, TypeCount> counts;
+  std::vector<std::string> order;
+  for (const Joint& j : m.joints) {
+    std::string key(to_string(j.type));
+    if (j.type == JointType::Continuous) key = "revolute";  // same rows; continuous only lacks limits
+    if (!counts.count(key)) order.push_back(key);
+    auto& c = counts[key];
+    ++c.count;
+    c.rows_each = j.rows;
+    if (j.is_loop) ++c.loops;
+  }
+  for (const Coupling& c : m.couplings) {
+    const std::string key = c.spelling == "mimic" ? "mimic" : "coupling";
+    if (!counts.count(key)) order.push_back(key);
+    ++counts[key].count;
+    counts[key].rows_each = 1;
+  }
+  std::vector<std::pair<std::string, TypeCount>> out;
+  for (const auto& k : order) out.emplace_back(k, counts[k]);
+  return out;
+}
+
+int run(const Options& o) {
+  Diagnostics diag;
+  UrdfOptions uo;
+  uo.strict = o.strict;
+  uo.package_path = o.package_path;
+  Model model;
+  MobilityReport rep;
+  try {
+    model = load_model(o.model, uo, diag);
+    rep = analyze_mobility(model);
+  } catch (const InputError& e) {
+    for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";
+    std::cerr << e.what() << "\n";
+    return kExitBadInput;
+  }
+  for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";
+  const auto types = by_type(model);
+
+  if (o.json) {
+    nlohmann::ordered_json j;
+    j["model"] = model.name;
+    j["file"] = model.file;
+    j["bodies"] = model.nb();
+    j["body_names"] = nlohmann::json::array();
+    for (const auto& b : model.bodies) j["body_names"].push_back(b.name);
+    j["ngc"] = rep.ngc;
+    j["ncn"] = rep.ncn;
+    j["dof_grubler"] = rep.dof_grubler;
+    j["dof_rank"] = rep.dof_rank;
+    j["rank"] = rep.rank;
+    j["singular_at_zero"] = rep.singular_at_zero;
+    j["rank_at_zero"] = rep.rank_at_zero;
+    j["dof_at_zero"] = rep.dof_at_zero;
+    j["closed_at_zero"] = rep.closed_at_zero;
+    j["assembly"] = {{"iterations", rep.assembly.iterations},
+                     {"restarts", rep.assembly.restarts},
+                     {"residual", rep.assembly.residual},
+                     {"zero_pose_residual", rep.zero_pose_residual}};
+    auto& ct = j["constraints_by_type"] = nlohmann::ordered_json::object();
+    for (const auto& [name, c] : types)
+      ct[name] = {{"count", c.count}, {"loops", c.loops}, {"rows_each", c.rows_each}, {"rows", c.count * c.rows_each}};
+    j["merged_fixed_joints"] = model.merged.size();
+    auto& red = j["redundant"] = nlohmann::ordered_json::array();
+    for (int r : rep.redundant_rows) {
+      const int owner = model.row_owner_joint[r];
+      const std::string name = owner >= 0 ? model.joints[owner].name : model.couplings[-owner - 1].name;
+      const std::string& label = model.row_labels[r];
+      const auto q = label.rfind(" row '");
+      red.push_back({{"row", r}, {"joint", name}, {"equation", label.substr(q + 6, label.size() - q - 7)}});
+    }
+    j["warnings"] = nlohmann::json::array();
+    for (const auto& w : diag.warnings) j["warnings"].push_back(w.str());
+    std::cout << j.dump(2) << "\n";
+    return kExitOk;
+  }
+
+  std::ostringstream out;
+  auto line = [&](const std::string& left, const std::string& right) {
+    out << "  " << std::left << std::setw(34) << left << right << "\n";
+  };
+  out << "model '" << model.name << "' (" << model.file << ")\n";
+  out << "Bodies\n";
+  line(std::to_string(model.nb()) + " bodies", "ngc = " + std::to_string(model.nb()) + " x 6 = " + std::to_string(rep.ngc));
+  if (!model.merged.empty()) line(std::to_string(model.merged.size()) + " fixed joints merged", "0 rows");
+  out << "Constraints\n";
+  for (const auto& [name, c] : types) {
+    std::string left = name + (name == "mimic" || name == "coupling" ? "" : " joints");
+    if (c.loops) left += " (" + std::to_string(c.loops) + (c.loops == 1 ? " loop)" : " loops)");
+    line(left, std::to_string(c.count) + " x " + std::to_string(c.rows_each) + " = " + std::to_string(c.count * c.rows_each));
+  }
+  line("", "ncn = " + std::to_string(rep.ncn));
+  out << "D.O.F. (Gruebler) = " << rep.ngc << " - " << rep.ncn << " = " << rep.dof_grubler << "\n";
+  out << "D.O.F. (rank of Phi_q) = " << rep.ngc << " - " << rep.rank << " = " << rep.dof_rank << "\n";
+  if (!rep.closed_at_zero)
+    out << "  the zero pose violates the loops by " << rep.zero_pose_residual << "; assembled in "
+        << rep.assembly.iterations << " damped Newton steps (residual " << rep.assembly.residual << ")\n";
+  if (rep.singular_at_zero)
+    out << "  the assembled zero pose is singular: rank " << rep.rank_at_zero << ", D.O.F. " << rep.dof_at_zero
+        << " there; the generic rank " << rep.rank << " was found at nearby assembled poses\n";
+  if (rep.redundant_rows.empty()) {
+    out << "Redundant rows: none\n";
+  } else {
+    out << "Redundant rows (" << rep.redundant_rows.size() << ", dependent on the rows before them):\n";
+    for (int r : rep.redundant_rows) out << "  " << model.row_labels[r] << "\n";
+  }
+  std::cout << out.str();
+  return kExitOk;
+}
+
+}  // namespace
+
+std::function<int()> add_check(CLI::App& app) {
+  auto opts = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("check", "Print the model's bodies, constraint rows and degrees of freedom (like Table 1 of the paper)");
+  cmd->add_option("model", opts->model, "URDF file (with loop-closing elements)")->required();
+  cmd->add_flag("--json", opts->json, "Print the report as a JSON object");
+  cmd->add_flag("--strict", opts->strict, "Treat warnings (unknown elements and attributes) as errors");
+  cmd->add_option("--package-path", opts->package_path, "Folder searched for package:// resources (repeatable)");
+  return [opts] { return run(*opts); };
+}
+
+}  // namespace loopsim::cli

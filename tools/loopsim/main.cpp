@@ -1,0 +1,22 @@
+#include <iostream>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"loopsim: dynamics of mechanisms with kinematic loops, from URDF with loop-closing joints"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("loopsim ") + LOOPSIM_VERSION);
+  auto check = loopsim::cli::add_check(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : loopsim::cli::kExitBadInput;
+  }
+  try {
+    if (app.got_subcommand("check")) return check();
+  } catch (const std::exception& e) {
+    std::cerr << "loopsim: error: " << e.what() << "\n";
+    return loopsim::cli::kExitFailed;
+  }
+  return loopsim::cli::kExitOk;
+}
