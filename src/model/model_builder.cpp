@@ -289,6 +289,7 @@ class Builder {
     out.limits = j.limits;
     out.damping = j.damping;
     out.friction = j.friction;
+    out.length = j.length;
     out.rows = constraint_rows(j.type);
     return out;
   }

@@ -128,7 +128,7 @@ class Reader {
     if (spec.name.empty()) throw InputError(at(robot), "<robot> needs a name attribute");
 
     index(robot);
-    precheck(spec);
+    precheck();
     read_standard(xml, spec);
     read_extensions(robot, spec);
     return spec;
@@ -288,7 +288,7 @@ class Reader {
     }
   }
 
-  void precheck(RobotSpec&) {
+  void precheck() {
     if (links_.empty()) throw InputError(at(robot_line_), "<robot> has no <link>");
     std::map<std::string, const XMLElement*> parent_of;
     for (const XMLElement* e : joints_) {
@@ -323,6 +323,15 @@ class Reader {
         if (!joint_by_name_.count(leader)) throw InputError(at(mimic), what + " <mimic> names unknown joint '" + leader + "'");
       }
     }
+    // urdfdom needs exactly one root; say which link is wrong before it fails without a line.
+    std::vector<std::string> roots;
+    for (const auto& name : link_order_)
+      if (!parent_of.count(name)) roots.push_back(name);
+    if (roots.empty())
+      throw InputError(at(joints_.front()), "the tree joints form a cycle and no link is the root; close kinematic loops with <loop> elements");
+    if (roots.size() > 1)
+      throw InputError(at(links_.at(roots[1]).element), "link '" + roots[1] + "' has no parent joint, but link '" + roots[0] +
+                                                            "' is already the root; every link but one must be the child of a joint");
   }
 
   // ----- pass 2: the standard part through urdfdom ----------------------------------------------

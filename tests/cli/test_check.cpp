@@ -1,0 +1,108 @@
+// `loopsim check` end to end: the report, its JSON keys, and the exit codes of bad input.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+#include "test_util.hpp"
+
+namespace loopsim {
+namespace {
+
+struct CliRun {
+  int status = -1;
+  std::string out, err;
+};
+
+CliRun run_cli(const std::string& args) {
+  const auto err_path = std::filesystem::temp_directory_path() / ("loopsim_cli_" + std::to_string(::getpid()) + ".err");
+  const std::string cmd = std::string(LOOPSIM_EXE) + " " + args + " 2>" + err_path.string();
+  CliRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int st = ::pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  std::ifstream e(err_path);
+  r.err.assign(std::istreambuf_iterator<char>(e), {});
+  std::filesystem::remove(err_path);
+  return r;
+}
+
+TEST(Check, PrintsTheTableOneReport) {
+  const CliRun r = run_cli("check " + test::models("examples/four_bar.urdf"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("3 bodies"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("ngc = 3 x 6 = 18"), std::string::npos);
+  EXPECT_NE(r.out.find("revolute joints (1 loop)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("4 x 5 = 20"), std::string::npos);
+  EXPECT_NE(r.out.find("ncn = 20"), std::string::npos);
+  EXPECT_NE(r.out.find("D.O.F. (Gruebler) = 18 - 20 = -2"), std::string::npos);
+  EXPECT_NE(r.out.find("D.O.F. (rank of Phi_q) = 18 - 17 = 1"), std::string::npos);
+  EXPECT_NE(r.out.find("loop 'coupler_rocker' row 'point.z'"), std::string::npos);
+}
+
+TEST(Check, JsonHasTheStableKeys) {
+  const CliRun r = run_cli("check --json " + test::models("examples/spatial_slider_crank.urdf"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"bodies", "ngc", "ncn", "dof_grubler", "dof_rank", "singular_at_zero", "constraints_by_type", "redundant"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["bodies"], 3);
+  EXPECT_EQ(j["ncn"], 17);
+  EXPECT_EQ(j["dof_rank"], 1);
+  EXPECT_EQ(j["constraints_by_type"]["universal"]["rows"], 4);
+  EXPECT_TRUE(j["redundant"].empty());
+}
+
+TEST(Check, ExternalFilesReportTheirMobility) {
+  LOOPSIM_REQUIRE_SHARED("external-urdf");
+  const std::pair<const char*, int> files[] = {{"grbda_four_bar_loop.urdf", 1}, {"grbda_six_bar.urdf", 3},
+                                               {"grbda_planar_leg_linkage.urdf", 2}, {"drake_four_bar_loop_joint.urdf", 1}};
+  for (const auto& [file, dof] : files) {
+    const CliRun r = run_cli("check --json " + test::shared_dir() + "/external-urdf/" + file);
+    ASSERT_EQ(r.status, 0) << file << ": " << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["dof_rank"], dof) << file;
+    ASSERT_EQ(j["redundant"].size(), 3u) << file;
+    EXPECT_TRUE(j["redundant"][0].contains("joint"));
+    EXPECT_TRUE(j["redundant"][0].contains("equation"));
+  }
+  const CliRun four = run_cli("check --json " + test::shared_dir() + "/external-urdf/grbda_four_bar_loop.urdf");
+  EXPECT_TRUE(nlohmann::json::parse(four.out)["singular_at_zero"].get<bool>());
+}
+
+TEST(Check, BadInputIsOneLineExitTwoAndNoOutput) {
+  const auto path = std::filesystem::temp_directory_path() / "loopsim_bad_input.urdf";
+  std::ofstream(path) << "<?xml version=\"1.0\"?>\n<robot name=\"t\">\n  <link name=\"a\"/>\n"
+                         "  <link name=\"b\"/>\n  <joint name=\"j\" type=\"revolve\"><parent link=\"a\"/><child link=\"b\"/></joint>\n</robot>\n";
+  const CliRun r = run_cli("check " + path.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  EXPECT_EQ(r.err, path.string() + ":5: error: joint 'j' has unknown type 'revolve' (URDF joints are revolute, continuous, prismatic, fixed, floating or planar)\n");
+  std::filesystem::remove(path);
+}
+
+TEST(Check, MissingFileAndStrictMode) {
+  const CliRun missing = run_cli("check /nonexistent/model.urdf");
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_EQ(missing.err, "/nonexistent/model.urdf: error: no such file\n");
+
+  const auto path = std::filesystem::temp_directory_path() / "loopsim_strict.urdf";
+  std::ofstream(path) << "<?xml version=\"1.0\"?>\n<robot name=\"t\">\n  <link name=\"a\"><sensor/></link>\n</robot>\n";
+  const CliRun lenient = run_cli("check " + path.string());
+  EXPECT_EQ(lenient.status, 0);
+  EXPECT_NE(lenient.err.find(":3: warning: unknown element <sensor> in <link> is ignored"), std::string::npos) << lenient.err;
+  const CliRun strict = run_cli("check --strict " + path.string());
+  EXPECT_EQ(strict.status, 2);
+  EXPECT_TRUE(strict.out.empty());
+  EXPECT_NE(strict.err.find(":3: error: unknown element <sensor>"), std::string::npos) << strict.err;
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace loopsim
