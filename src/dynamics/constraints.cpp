@@ -52,6 +52,7 @@ constexpr double kTwoPi = 2.0 * std::numbers::pi;
 RowSparse make_constraint_jacobian(const Model& model) {
   const int nc = model.ncn();
   RowSparse J(nc, model.ngc());
+  if (nc == 0) return J;  // (Eigen's reserve-by-row reads past an empty outer index)
   std::vector<int> per_row(nc);
   for (int r = 0; r < nc; ++r) per_row[r] = 6 * (model.row_ptr[r + 1] - model.row_ptr[r]);
   J.reserve(per_row);
