@@ -92,6 +92,20 @@ const std::map<std::string, ElementSchema>& schema() {
   return s;
 }
 
+// How many numbers an attribute holds (0: not numeric).
+size_t numeric_arity(const std::string& tag, const std::string& attr) {
+  static const std::set<std::string> triples{"xyz", "rpy", "size", "scale"};
+  static const std::set<std::string> scalars{"ixx", "ixy", "ixz", "iyy", "iyz", "izz", "radius", "length", "lower", "upper",
+                                             "effort", "velocity", "damping", "friction", "multiplier", "offset",
+                                             "rising", "falling", "reference_position", "soft_lower_limit",
+                                             "soft_upper_limit", "k_position", "k_velocity"};
+  if (triples.count(attr)) return 3;
+  if (attr == "rgba") return 4;
+  if (attr == "value") return tag.rfind("drake:ball_constraint_p_", 0) == 0 ? 3 : 1;
+  if (scalars.count(attr)) return tag == "mesh" ? 0 : 1;
+  return 0;
+}
+
 const ElementSchema* find_schema(const std::string& parent, const std::string& tag) {
   const auto& s = schema();
   auto it = s.find(parent + ">" + tag);
@@ -180,6 +194,9 @@ class Reader {
       if (name.rfind("xmlns", 0) == 0 || name.find(':') != std::string::npos) continue;  // namespaces
       if (!s->attributes.count(name))
         note_unknown(tag + "@" + name, e->GetLineNum(), "unknown attribute '" + name + "' on <" + tag + "> is ignored");
+      // Every number is checked here, with its line, before urdfdom (which has no lines, and
+      // would let "nan" through) reads it.
+      if (const size_t n = numeric_arity(tag, name)) numbers(e, name.c_str(), a->Value(), n);
     }
     for (const XMLElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) {
       if (!s->children.count(c->Name())) {

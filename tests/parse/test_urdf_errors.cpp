@@ -86,6 +86,12 @@ std::vector<BadCase> cases() {
       {"MalformedNumber",
        two_links(kJointA + kJointB + "  <loop name=\"l\" type=\"spherical\"><predecessor link=\"b\">\n<origin xyz=\"1 two 3\"/></predecessor><successor link=\"base\"/></loop>\n"),
        "two", "attribute 'xyz' of <origin> must be 3 finite numbers"},
+      {"NotANumberMass",
+       test::robot("  <link name=\"base\"/>\n  <link name=\"a\"><inertial>\n<mass value=\"nan\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>\n" + kJointA),
+       "nan", "attribute 'value' of <mass> must be 1 finite number, not 'nan'"},
+      {"JointOriginWithTwoNumbers",
+       two_links("  <joint name=\"ja\" type=\"continuous\"><parent link=\"base\"/><child link=\"a\"/>\n<origin xyz=\"1 2\"/></joint>\n" + kJointB),
+       "xyz=\"1 2\"", "attribute 'xyz' of <origin> must be 3 numbers, not '1 2'"},
       {"LoopWithinOneBody",
        two_links(kJointA + "  <joint name=\"jb\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/></joint>\n" +
                  "  <loop name=\"l\" type=\"spherical\"><predecessor link=\"a\"/><successor link=\"b\"/></loop>\n"),
