@@ -6,14 +6,16 @@ add_library(loopsim_core
   model/model_builder.cpp
   parse/resource_path.cpp
   parse/urdf.cpp
+  parse/scene_yaml.cpp
   dynamics/kinematics.cpp
   dynamics/constraints.cpp
   solver/assembly.cpp
   solver/mobility.cpp
+  solver/integrators.cpp
 )
 add_library(loopsim::core ALIAS loopsim_core)
 target_include_directories(loopsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(loopsim_core
   PUBLIC Eigen3::Eigen
-  PRIVATE ${urdfdom_LIBRARIES} tinyxml2::tinyxml2)
+  PRIVATE ${urdfdom_LIBRARIES} tinyxml2::tinyxml2 yaml-cpp)
 target_include_directories(loopsim_core PRIVATE ${urdfdom_INCLUDE_DIRS})

@@ -1,0 +1,24 @@
+// Reading scene files (YAML, README "Scene file") into a Scene.
+//
+// Every problem throws InputError at the offending key's line: YAML syntax, unknown keys, wrong
+// types, impossible values, unknown method/integrator/effect names, and --set overrides that name
+// no scalar key. Names of joints and links are checked later, against the Model.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/error.hpp"
+#include "model/scene.hpp"
+
+namespace loopsim {
+
+// Effects a scene may list (the vehicle issues add more).
+const std::vector<std::string>& known_effects();
+
+// overrides: "dotted.key=value" (e.g. "solver.tolerance=1e-6"), applied before validation.
+Scene parse_scene_file(const std::string& path, const std::vector<std::string>& overrides = {});
+Scene parse_scene_string(const std::string& yaml, const std::string& file, const std::string& base_dir,
+                         const std::vector<std::string>& overrides = {});
+
+}  // namespace loopsim
