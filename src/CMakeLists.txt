@@ -12,6 +12,12 @@ add_library(loopsim_core
   solver/assembly.cpp
   solver/mobility.cpp
   solver/integrators.cpp
+  solver/kkt.cpp
+  solver/projection.cpp
+  solver/dynamics.cpp
+  dynamics/effects.cpp
+  sim/simulation.cpp
+  io/csv_outputs.cpp
 )
 add_library(loopsim::core ALIAS loopsim_core)
 target_include_directories(loopsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,6 +1,7 @@
 add_executable(loopsim
   loopsim/main.cpp
   loopsim/check.cpp
+  loopsim/run.cpp
 )
 target_link_libraries(loopsim PRIVATE loopsim::core CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(loopsim PRIVATE LOOPSIM_VERSION="${PROJECT_VERSION}")

@@ -58,6 +58,7 @@
   <joint name="crank_pivot" type="continuous">
     <parent link="ground"/><child link="crank"/>
     <axis xyz="1 0 0"/>
+    <dynamics damping="0.002"/>
   </joint>
   <joint name="slide" type="prismatic">
     <parent link="ground"/><child link="slider"/>

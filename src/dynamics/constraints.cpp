@@ -47,6 +47,41 @@ inline void add(RowSparse* jac, int row, int slot, const Row6& g) {
 
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
+// Value, rate and velocity-only second derivative of a world point or vector fixed in a body.
+struct Kin {
+  Vec3 val = Vec3::Zero(), dot = Vec3::Zero(), extra = Vec3::Zero();
+};
+
+struct BodyMotion {
+  BodyFrame F;
+  Vec3 rdot = Vec3::Zero();
+  Vec3 w = Vec3::Zero();  // world angular velocity A ω'
+};
+
+BodyMotion motion_of(const VecX& q, const VecX& v, int b) {
+  BodyMotion m{frame_of(q, b)};
+  if (b != kGround) {
+    m.rdot = v.segment<3>(6 * b);
+    m.w = m.F.A * v.segment<3>(6 * b + 3);
+  }
+  return m;
+}
+
+Kin kin_point(const BodyMotion& m, const Vec3& s) {
+  const Vec3 As = m.F.A * s;
+  return {m.F.r + As, m.rdot + m.w.cross(As), m.w.cross(m.w.cross(As))};
+}
+
+Kin kin_vector(const BodyMotion& m, const Vec3& a) {
+  const Vec3 u = m.F.A * a;
+  return {u, m.w.cross(u), m.w.cross(m.w.cross(u))};
+}
+
+Kin minus(const Kin& a, const Kin& b) { return {a.val - b.val, a.dot - b.dot, a.extra - b.extra}; }
+
+// Second derivative (velocity part) of a·b and its rate.
+double dot_extra(const Kin& a, const Kin& b) { return a.extra.dot(b.val) + 2.0 * a.dot.dot(b.dot) + a.val.dot(b.extra); }
+
 }  // namespace
 
 RowSparse make_constraint_jacobian(const Model& model) {
@@ -106,6 +141,72 @@ double joint_coordinate(const Model& model, int joint, const VecX& q, double ref
     g_s->rightCols<3>() = ((x * dy_s - y * dx_s) / n2).transpose() * S.A;
   }
   return theta;
+}
+
+CoordinateRates joint_coordinate_rates(const Model& model, int joint, const VecX& q, const VecX& v, double reference) {
+  const Joint& j = model.joints[joint];
+  const BodyMotion P = motion_of(q, v, j.body_p), S = motion_of(q, v, j.body_s);
+  const Mat3 C = frame_with_z_axis(j.axis);
+  CoordinateRates out;
+  if (j.type == JointType::Prismatic) {
+    const Kin h = kin_vector(P, j.X_PJ.R * C.col(2));
+    const Kin d = minus(kin_point(S, j.X_SJ.p), kin_point(P, j.X_PJ.p));
+    out.value = h.val.dot(d.val);
+    out.rate = h.dot.dot(d.val) + h.val.dot(d.dot);
+    out.accel_extra = dot_extra(h, d);
+    return out;
+  }
+  // θ = atan2(y, x), x = b·c, y = a·(b×c) with a = h_p, b = f_p, c = f_s;
+  // θ̇ = (x ẏ − y ẋ)/n and θ̈_e = (x ÿ_e − y ẍ_e)/n − θ̇ ṅ/n, n = x² + y².
+  const Kin a = kin_vector(P, j.X_PJ.R * C.col(2));
+  const Kin b = kin_vector(P, j.X_PJ.R * C.col(0));
+  const Kin c = kin_vector(S, j.X_SJ.R * C.col(0));
+  const double x = b.val.dot(c.val), y = a.val.dot(b.val.cross(c.val));
+  const double xd = b.dot.dot(c.val) + b.val.dot(c.dot);
+  const double yd = a.dot.dot(b.val.cross(c.val)) + a.val.dot(b.dot.cross(c.val)) + a.val.dot(b.val.cross(c.dot));
+  const double xdd = dot_extra(b, c);
+  const double ydd = a.extra.dot(b.val.cross(c.val)) + a.val.dot(b.extra.cross(c.val)) + a.val.dot(b.val.cross(c.extra)) +
+                     2.0 * (a.dot.dot(b.dot.cross(c.val)) + a.dot.dot(b.val.cross(c.dot)) + a.val.dot(b.dot.cross(c.dot)));
+  const double n = x * x + y * y;
+  out.value = std::atan2(y, x);
+  if (std::isfinite(reference)) out.value += kTwoPi * std::round((reference - out.value) / kTwoPi);
+  out.rate = (x * yd - y * xd) / n;
+  out.accel_extra = (x * ydd - y * xdd) / n - out.rate * (2.0 * x * xd + 2.0 * y * yd) / n;
+  return out;
+}
+
+void evaluate_gamma(const Model& model, const VecX& q, const VecX& v, ConstraintWorkspace& ws, VecX& gamma) {
+  gamma.resize(model.ncn());
+  for (const ConstraintTerm& t : model.terms) {
+    const int r = t.row;
+    if (t.kind == PrimitiveKind::Coordinate) {
+      const Coupling& c = model.couplings[t.owner];
+      const auto l = joint_coordinate_rates(model, c.leader, q, v, ws.angle_reference[c.leader]);
+      const auto f = joint_coordinate_rates(model, c.follower, q, v, ws.angle_reference[c.follower]);
+      gamma(r) = -(f.accel_extra - c.ratio * l.accel_extra);
+      continue;
+    }
+    const BodyMotion Mi = motion_of(q, v, t.bodies[0]), Mj = motion_of(q, v, t.bodies[1]);
+    switch (t.kind) {
+      case PrimitiveKind::Point: {
+        gamma.segment<3>(r) = -minus(kin_point(Mj, t.s_j), kin_point(Mi, t.s_i)).extra;
+        break;
+      }
+      case PrimitiveKind::Dot1:
+        gamma(r) = -dot_extra(kin_vector(Mi, t.a_i), kin_vector(Mj, t.a_j));
+        break;
+      case PrimitiveKind::Dot2:
+        gamma(r) = -dot_extra(kin_vector(Mi, t.a_i), minus(kin_point(Mj, t.s_j), kin_point(Mi, t.s_i)));
+        break;
+      case PrimitiveKind::Distance: {
+        const Kin d = minus(kin_point(Mj, t.s_j), kin_point(Mi, t.s_i));
+        gamma(r) = -(d.dot.squaredNorm() + d.val.dot(d.extra)) / t.length;
+        break;
+      }
+      case PrimitiveKind::Coordinate:
+        break;
+    }
+  }
 }
 
 void evaluate_constraints(const Model& model, const VecX& q, ConstraintWorkspace& ws, VecX& phi, RowSparse* jac) {

@@ -39,6 +39,21 @@ struct ConstraintWorkspace {
 // Φ(q) into phi (ncn); Φ_q into jac when given (jac must come from make_constraint_jacobian).
 void evaluate_constraints(const Model& model, const VecX& q, ConstraintWorkspace& ws, VecX& phi, RowSparse* jac);
 
+// γ (ncn) of Eq. 23: Φ_q v̇ = γ, γ = −(d/dt Φ_q) v for the scleronomic rows here. For a body
+// point P = r + A s and vector u = A a moving with (ṙ, ω'), ω = A ω' in the world:
+//   Ṗ = ṙ + ω × (A s),  u̇ = ω × u,   and the velocity-only parts of P̈ and ü are ω × (ω × A s)
+//   and ω × (ω × u). Each primitive's γ is minus the velocity-only part of its second derivative:
+//   point −(ω_j×(ω_j×A_j s_j) − ω_i×(ω_i×A_i s_i)), dot-1 −(ü_i,e·u_j + 2 u̇_i·u̇_j + u_i·ü_j,e),
+//   dot-2 −(ü_i,e·d + 2 u̇_i·ḋ + u_i·d̈_e), distance −(ḋ·ḋ + d·d̈_e)/L, coordinate −q̈_e.
+void evaluate_gamma(const Model& model, const VecX& q, const VecX& v, ConstraintWorkspace& ws, VecX& gamma);
+
+// Rate and velocity-only acceleration part of a joint's scalar coordinate: q̇ = g·v and
+// q̈ = g·v̇ + accel_extra.
+struct CoordinateRates {
+  double value = 0.0, rate = 0.0, accel_extra = 0.0;
+};
+CoordinateRates joint_coordinate_rates(const Model& model, int joint, const VecX& q, const VecX& v, double reference);
+
 // The scalar coordinate of a tree joint with one (revolute angle, prismatic translation) at q, and
 // its gradient with respect to the increments of body_p (g_p) and body_s (g_s).
 double joint_coordinate(const Model& model, int joint, const VecX& q, double reference,

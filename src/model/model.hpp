@@ -72,6 +72,15 @@ struct Coupling {
   int row = 0;
 };
 
+// A spring-damper between two body points (model element; acts through the springs/dampers effects).
+struct SpringDamper {
+  std::string name;
+  SourceLocation where;
+  int body_i = kGround, body_j = kGround;
+  Vec3 s_i = Vec3::Zero(), s_j = Vec3::Zero();  // attachment points in the body frames
+  double stiffness = 0.0, damping = 0.0, free_length = 0.0;
+};
+
 // A weld of a fixed tree joint: no rows, kept for the report.
 struct MergedJoint {
   std::string name;
@@ -115,6 +124,7 @@ class Model {
   std::vector<int> joint_of_tree_joint;     // tree joint -> index in `joints`, -1 when merged (fixed)
   std::vector<Coupling> couplings;
   std::vector<MergedJoint> merged;
+  std::vector<SpringDamper> spring_dampers;
   std::vector<ConstraintTerm> terms;
   int root_link = 0;
 

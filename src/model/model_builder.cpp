@@ -86,6 +86,7 @@ class Builder {
     add_tree_joints();
     add_loops();
     add_couplings();
+    add_spring_dampers();
     make_terms();
     return std::move(m_);
   }
@@ -361,6 +362,28 @@ class Builder {
       if (!std::isfinite(out.ratio) || !std::isfinite(out.offset))
         throw InputError(c.where, what + " has a ratio or offset that is not a finite number");
       m_.couplings.push_back(out);
+    }
+  }
+
+  void add_spring_dampers() {
+    for (const auto& sd : spec_.spring_dampers) {
+      const std::string what = "spring_damper '" + sd.name + "'";
+      const int p = link_or_throw(sd.predecessor, sd.where, what);
+      const int c = link_or_throw(sd.successor, sd.where, what);
+      if (!(sd.stiffness >= 0.0) || !(sd.damping >= 0.0) || !(sd.free_length >= 0.0))
+        throw InputError(sd.where, what + " needs non-negative stiffness, damping and free_length");
+      SpringDamper out;
+      out.name = sd.name;
+      out.where = sd.where;
+      out.body_i = m_.links[p].body;
+      out.body_j = m_.links[c].body;
+      if (out.body_i == out.body_j) throw InputError(sd.where, what + " connects two points of one rigid body");
+      out.s_i = m_.links[p].X_BL * sd.p_P;
+      out.s_j = m_.links[c].X_BL * sd.p_S;
+      out.stiffness = sd.stiffness;
+      out.damping = sd.damping;
+      out.free_length = sd.free_length;
+      m_.spring_dampers.push_back(out);
     }
   }
 

@@ -98,6 +98,18 @@ struct CouplingSpec {
   double offset = 0.0;
 };
 
+// A spring-damper between two link points (URDF extension element <spring_damper>): tension
+// F = stiffness·(ℓ − free_length) + damping·ℓ̇ along the line joining the points.
+struct SpringDamperSpec {
+  std::string name;
+  SourceLocation where;
+  std::string predecessor, successor;  // links
+  Vec3 p_P = Vec3::Zero(), p_S = Vec3::Zero();  // attachment points in the link frames
+  double stiffness = 0.0;    // N/m
+  double damping = 0.0;      // N·s/m
+  double free_length = 0.0;  // m
+};
+
 struct RobotSpec {
   std::string name;
   std::string file;
@@ -105,6 +117,7 @@ struct RobotSpec {
   std::vector<JointSpec> joints;    // tree joints, in file order
   std::vector<JointSpec> loops;     // loop closures, in file order
   std::vector<CouplingSpec> couplings;
+  std::vector<SpringDamperSpec> spring_dampers;
 };
 
 }  // namespace loopsim

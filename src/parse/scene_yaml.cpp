@@ -1,0 +1,573 @@
+// Scene files (YAML) into a Scene. The one translation unit that sees yaml-cpp.
+//
+// Reading happens in three steps: load the document (syntax errors, several documents, a root that
+// is not a map), apply the --set overrides to the tree, then convert the tree key by key, checking
+// every key and value on the way. Errors name the key path (`solver.tolerance`, `loads[1].table`)
+// and carry the line of the offending key or value; errors in overridden values are reported at
+// "--set" instead, since the file's lines say nothing about them.
+#include "parse/scene_yaml.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace loopsim {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Keys = std::vector<std::string>;
+
+// The keys of each map with fixed keys, in documentation order (listed by "unknown key" errors).
+const Keys kSceneKeys = {"model", "duration", "gravity", "initial", "effects", "loads", "solver", "outputs", "render"};
+const Keys kInitialKeys = {"joints", "hold"};
+const Keys kJointInitialKeys = {"position", "velocity"};
+const Keys kLoadKeys = {"joint", "effort", "table"};
+const Keys kSolverKeys = {"method",
+                          "integrator",
+                          "linear",
+                          "tolerance",
+                          "step",
+                          "max_step",
+                          "projection_tolerance",
+                          "max_projection_iterations",
+                          "baumgarte_alpha",
+                          "baumgarte_beta"};
+const Keys kOutputKeys = {"every", "bodies", "joints", "points"};
+const Keys kPointKeys = {"link", "xyz"};
+
+// The names the solver settings may take.
+const Keys kMethods = {"mlp", "lp", "baumgarte", "none"};
+const Keys kIntegrators = {"rk4", "dopri5", "abm", "implicit"};
+const Keys kLinearSolvers = {"kkt", "schur"};
+
+const SourceLocation kOverrideLocation{"--set", 0};
+
+bool contains(const Keys& keys, const std::string& key) {
+  return std::find(keys.begin(), keys.end(), key) != keys.end();
+}
+
+std::string join(const Keys& items) {
+  std::string out;
+  for (const auto& item : items) out += (out.empty() ? "" : ", ") + item;
+  return out;
+}
+
+std::string child_path(const std::string& path, const std::string& key) {
+  return path.empty() ? key : path + "." + key;
+}
+
+// User text in a message, quoted and kept on one line (control characters escaped, long text cut).
+std::string quote(const std::string& text) {
+  constexpr size_t kMaxShown = 60;
+  std::string out;
+  for (const char c : text.substr(0, kMaxShown)) {
+    if (c == '\n')
+      out += "\\n";
+    else if (c == '\t')
+      out += "\\t";
+    else if (static_cast<unsigned char>(c) < 0x20)
+      out += '?';
+    else
+      out += c;
+  }
+  return "'" + out + (text.size() > kMaxShown ? "...'" : "'");
+}
+
+// What a node is, for "must be X, not Y" messages.
+std::string describe(const YAML::Node& node) {
+  if (node.IsScalar()) return quote(node.Scalar());
+  if (node.IsSequence()) return "a list";
+  if (node.IsMap()) return "a map";
+  return "empty";
+}
+
+// 1-based line of a node; 0 when it has no position (an empty document).
+int line_of(const YAML::Node& node) {
+  const YAML::Mark mark = node.Mark();
+  return mark.is_null() ? 0 : mark.line + 1;
+}
+
+// The YAML text of a value: a scalar as written (unquoted), a list in flow style, empty as "".
+std::string yaml_text(const YAML::Node& node) {
+  if (node.IsScalar()) return node.Scalar();
+  if (!node.IsSequence()) return "";
+  YAML::Node flow = YAML::Clone(node);
+  flow.SetStyle(YAML::EmitterStyle::Flow);
+  YAML::Emitter out;
+  out << flow;
+  return out.c_str();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Loading and overrides
+
+// The one document of the file, which must be a map.
+YAML::Node load_document(const std::string& yaml, const std::string& file) {
+  std::vector<YAML::Node> documents;
+  try {
+    documents = YAML::LoadAll(yaml);
+  } catch (const YAML::ParserException& e) {
+    throw InputError({file, e.mark.line + 1}, "YAML syntax: " + e.msg);
+  }
+  if (documents.empty() || documents.front().IsNull())
+    throw InputError({file, documents.empty() ? 0 : line_of(documents.front())},
+                     "the scene is empty; it needs at least a 'model' key");
+  if (documents.size() > 1)
+    throw InputError({file, line_of(documents[1])},
+                     "the file holds " + std::to_string(documents.size()) + " YAML documents; a scene is one");
+  const YAML::Node& root = documents.front();
+  if (!root.IsMap())
+    throw InputError({file, line_of(root)},
+                     "the scene must be a map of keys (" + join(kSceneKeys) + "), not " + describe(root));
+  return root;
+}
+
+// What the scene allows at a key path, for --set: a map with fixed keys (`keys`), a map of any
+// keys (`keys` null: joint and point names chosen by the scene, the renderer's settings), or a
+// value (`is_map` false). `path` is a prefix whose keys were checked level by level.
+struct Level {
+  bool is_map = false;
+  const Keys* keys = nullptr;
+};
+
+Level level_at(const Keys& path) {
+  const size_t n = path.size();
+  if (n == 0) return {true, &kSceneKeys};
+  const std::string& top = path[0];
+  if (top == "render") return {true, nullptr};
+  if (top == "solver" && n == 1) return {true, &kSolverKeys};
+  if (top == "initial") {
+    if (n == 1) return {true, &kInitialKeys};
+    if (path[1] == "joints" && n == 2) return {true, nullptr};
+    if (path[1] == "joints" && n == 3) return {true, &kJointInitialKeys};
+  }
+  if (top == "outputs") {
+    if (n == 1) return {true, &kOutputKeys};
+    if (path[1] == "points" && n == 2) return {true, nullptr};
+    if (path[1] == "points" && n == 3) return {true, &kPointKeys};
+  }
+  return {};
+}
+
+// Applies one "dotted.key=value" to the tree. Known maps on the way that the file lacks are
+// created. Every path written or created is added to `written`.
+void apply_override(YAML::Node root, const std::string& text, std::set<std::string>& written) {
+  const auto equals = text.find('=');
+  if (equals == std::string::npos) throw InputError(kOverrideLocation, quote(text) + " is not of the form KEY=VALUE");
+  const std::string key = text.substr(0, equals);
+  YAML::Node value;
+  try {
+    value = YAML::Load(text.substr(equals + 1));
+  } catch (const YAML::ParserException& e) {
+    throw InputError(kOverrideLocation, "YAML syntax in the value of " + quote(key) + ": " + e.msg);
+  }
+
+  Keys segments;
+  std::stringstream split(key);
+  for (std::string segment; std::getline(split, segment, '.');) segments.push_back(segment);
+  if (segments.empty() || key.back() == '.') segments.push_back("");  // "" or "a.": an empty last key
+
+  YAML::Node node = root;
+  std::string path;
+  for (size_t i = 0; i < segments.size(); ++i) {
+    const std::string parent = path;
+    const Level level = level_at(Keys(segments.begin(), segments.begin() + i));
+    path = child_path(path, segments[i]);
+    if (!level.is_map)
+      throw InputError(kOverrideLocation, "unknown key " + quote(path) + " (" + quote(parent) + " has no keys)");
+    if (segments[i].empty() || (level.keys && !contains(*level.keys, segments[i])))
+      throw InputError(kOverrideLocation,
+                       "unknown key " + quote(path) + (level.keys ? " (known: " + join(*level.keys) + ")" : ""));
+    YAML::Node child = node[segments[i]];  // added to `node` when assigned
+    if (i + 1 == segments.size()) {
+      child = value;
+      written.insert(path);
+      return;
+    }
+    if (!child.IsDefined() || child.IsNull()) {
+      child = YAML::Node(YAML::NodeType::Map);
+      written.insert(path);
+    } else if (!child.IsMap()) {
+      throw InputError(kOverrideLocation, "cannot set " + quote(key) + ": " + quote(path) + " is not a map");
+    }
+    node.reset(child);  // descend (assignment would overwrite `node`'s content instead)
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Conversion
+
+// A node on its way into the Scene, with its key path for messages and where it came from: a
+// line of the file, or --set.
+struct Field {
+  YAML::Node node;
+  std::string path;
+  int line = 0;
+  bool from_override = false;
+};
+
+// One key of a map: the key (its line is the key's) and its value (the value's line, or the
+// key's when the value is empty, whose mark yaml-cpp puts at the next token). The key comes from
+// --set when its map does or when --set added it; the value when its map does or --set wrote it.
+struct Entry {
+  Field key;
+  Field value;
+  std::string name() const { return key.node.Scalar(); }
+};
+
+// A map's entries in file order, each key checked (a name, known, once).
+struct Map {
+  std::vector<Entry> entries;
+  const Entry* find(const std::string& name) const {
+    for (const Entry& e : entries)
+      if (e.name() == name) return &e;
+    return nullptr;
+  }
+};
+
+enum class Bound { none, positive, non_negative };
+
+class Reader {
+ public:
+  Reader(std::string file, std::set<std::string> overridden)
+      : file_(std::move(file)), overridden_(std::move(overridden)) {}
+
+  Scene scene(const YAML::Node& root, const std::string& base_dir) const {
+    Scene s;
+    s.file = file_;
+    s.name = fs::path(file_).stem().string();
+    // Sections the file omits are located at the file itself.
+    const SourceLocation none{file_, 0};
+    s.model_where = s.hold_where = s.effects_where = s.solver.where = s.outputs.where = s.render.where = none;
+
+    const Field top{root, "", line_of(root), false};
+    const Map m = map(top, &kSceneKeys, "a map of keys");
+    const Entry* model = m.find("model");
+    if (!model) fail(top, "missing key 'model' (the URDF file to simulate)");
+    for (const Entry& e : m.entries) {
+      const std::string& key = e.name();
+      if (key == "model") {
+        const fs::path path = text(e.value, "a file path");
+        s.model = (path.is_absolute() ? path : fs::path(base_dir) / path).string();
+        s.model_where = where(e);
+      } else if (key == "duration") {
+        s.duration = number(e.value, Bound::positive);
+      } else if (key == "gravity") {
+        s.gravity = vec3(e.value);
+      } else if (key == "initial") {
+        read_initial(e.value, s);
+      } else if (key == "effects") {
+        s.effects = effects(e.value);
+        s.effects_where = where(e);
+      } else if (key == "loads") {
+        for (const Field& item : list(e.value, "a list of loads")) s.loads.push_back(load(item));
+      } else if (key == "solver") {
+        s.solver = solver(e.value);
+        s.solver.where = where(e);
+      } else if (key == "outputs") {
+        s.outputs = outputs(e.value);
+        s.outputs.where = where(e);
+      } else if (key == "render") {
+        s.render = render(e.value);
+        s.render.where = where(e);
+      }
+    }
+    return s;
+  }
+
+ private:
+  std::string file_;
+  std::set<std::string> overridden_;  // key paths written by --set
+
+  SourceLocation at(const Field& f) const {
+    return f.from_override ? kOverrideLocation : SourceLocation{file_, f.line};
+  }
+
+  // The location of a setting, for the Scene's `where` fields: its key's line, or --set when
+  // --set wrote its value.
+  SourceLocation where(const Entry& e) const {
+    return e.value.from_override ? kOverrideLocation : SourceLocation{file_, e.key.line};
+  }
+
+  [[noreturn]] void fail(const Field& f, const std::string& message) const { throw InputError(at(f), message); }
+
+  [[noreturn]] void fail_type(const Field& f, const std::string& expected) const {
+    fail(f, quote(f.path) + " must be " + expected + ", not " + describe(f.node));
+  }
+
+  // --- shapes -------------------------------------------------------------------------------
+
+  // `known`: the allowed keys, or null for a map of names (joints, points, render settings).
+  Map map(const Field& f, const Keys* known, const std::string& expected) const {
+    if (!f.node.IsMap()) fail_type(f, expected);
+    Map m;
+    for (auto it = f.node.begin(); it != f.node.end(); ++it) {
+      const int key_line = line_of(it->first);  // 0: a key that --set added
+      const bool key_from_override = f.from_override || key_line == 0;
+      if (!it->first.IsScalar())
+        fail({it->first, f.path, key_line, key_from_override},
+             "keys" + (f.path.empty() ? "" : " in " + quote(f.path)) + " must be names, not " + describe(it->first));
+      const std::string path = child_path(f.path, it->first.Scalar());
+      const Entry e{{it->first, path, key_line, key_from_override},
+                    {it->second, path, it->second.IsNull() ? key_line : line_of(it->second),
+                     f.from_override || overridden_.count(path) > 0}};
+      if (known && !contains(*known, e.name()))
+        fail(e.key, "unknown key " + quote(e.key.path) + " (known: " + join(*known) + ")");
+      if (const Entry* first = m.find(e.name()))
+        fail(e.key, "duplicate key " + quote(e.key.path) + " (first at line " + std::to_string(first->key.line) + ")");
+      m.entries.push_back(e);
+    }
+    return m;
+  }
+
+  std::vector<Field> list(const Field& f, const std::string& expected) const {
+    if (!f.node.IsSequence()) fail_type(f, expected);
+    return items(f);
+  }
+
+  // The items of a sequence.
+  static std::vector<Field> items(const Field& f) {
+    std::vector<Field> out;
+    for (size_t i = 0; i < f.node.size(); ++i)
+      out.push_back({f.node[i], f.path + "[" + std::to_string(i) + "]", line_of(f.node[i]), f.from_override});
+    return out;
+  }
+
+  // --- values -------------------------------------------------------------------------------
+
+  double number(const Field& f, Bound bound = Bound::none) const {
+    double v = 0.0;
+    const bool ok = f.node.IsScalar() && YAML::convert<double>::decode(f.node, v) && std::isfinite(v) &&
+                    (bound == Bound::none || v > 0.0 || (bound == Bound::non_negative && v == 0.0));
+    if (!ok)
+      fail_type(f, bound == Bound::positive       ? "a positive number"
+                   : bound == Bound::non_negative ? "a non-negative number"
+                                                  : "a number");
+    return v;
+  }
+
+  int positive_integer(const Field& f) const {
+    int v = 0;
+    if (!f.node.IsScalar() || !YAML::convert<int>::decode(f.node, v) || v <= 0) fail_type(f, "a positive integer");
+    return v;
+  }
+
+  bool boolean(const Field& f) const {
+    bool v = false;
+    if (!f.node.IsScalar() || !YAML::convert<bool>::decode(f.node, v)) fail_type(f, "true or false");
+    return v;
+  }
+
+  std::string text(const Field& f, const std::string& expected) const {
+    if (!f.node.IsScalar() || f.node.Scalar().empty()) fail_type(f, expected);
+    return f.node.Scalar();
+  }
+
+  // One of `options`; `what` names the kind of value ("method") in the message.
+  std::string choice(const Field& f, const std::string& what, const Keys& options) const {
+    const std::string v = text(f, "a name");
+    if (!contains(options, v))
+      fail(f, "unknown " + what + " " + quote(v) + " in " + quote(f.path) + " (known: " + join(options) + ")");
+    return v;
+  }
+
+  Vec3 vec3(const Field& f) const {
+    if (!f.node.IsSequence() || f.node.size() != 3) fail_type(f, "a list of 3 numbers");
+    const std::vector<Field> xyz = items(f);
+    return {number(xyz[0]), number(xyz[1]), number(xyz[2])};
+  }
+
+  std::vector<std::string> names(const Field& f) const {
+    std::vector<std::string> out;
+    for (const Field& item : list(f, "a list of names")) out.push_back(text(item, "a name"));
+    return out;
+  }
+
+  // "all", or a list of names.
+  void selection(const Field& f, bool& all, std::vector<std::string>& list) const {
+    if (f.node.IsScalar() && f.node.Scalar() == "all")
+      all = true;
+    else if (f.node.IsSequence())
+      list = names(f);
+    else
+      fail_type(f, "'all' or a list of names");
+  }
+
+  // --- sections -----------------------------------------------------------------------------
+
+  void read_initial(const Field& f, Scene& s) const {
+    for (const Entry& e : map(f, &kInitialKeys, "a map with 'joints' and 'hold'").entries) {
+      if (e.name() == "hold") {
+        s.hold = names(e.value);
+        s.hold_where = where(e);
+        continue;
+      }
+      for (const Entry& joint : map(e.value, nullptr, "a map of joint names").entries) {
+        const Map values = map(joint.value, &kJointInitialKeys, "a map with 'position' and/or 'velocity'");
+        JointInitial ji;
+        ji.where = where(joint);
+        if (const Entry* p = values.find("position")) ji.position = number(p->value);
+        if (const Entry* v = values.find("velocity")) ji.velocity = number(v->value);
+        if (!ji.position && !ji.velocity)
+          fail(joint.key, quote(joint.key.path) + " needs 'position' and/or 'velocity'");
+        s.initial[joint.name()] = ji;
+      }
+    }
+  }
+
+  std::vector<std::string> effects(const Field& f) const {
+    std::vector<std::string> out;
+    for (const Field& item : list(f, "a list of effect names")) {
+      const std::string name = choice(item, "effect", known_effects());
+      if (contains(out, name)) fail(item, "effect " + quote(name) + " is listed twice in " + quote(f.path));
+      out.push_back(name);
+    }
+    return out;
+  }
+
+  LoadSpec load(const Field& f) const {
+    const Map m = map(f, &kLoadKeys, "a map with 'joint' and 'effort' or 'table'");
+    LoadSpec l;
+    l.where = at(f);
+    const Entry* joint = m.find("joint");
+    const Entry* effort = m.find("effort");
+    const Entry* table = m.find("table");
+    if (!joint) fail(f, quote(f.path) + " needs a 'joint'");
+    if (effort && table) fail(f, quote(f.path) + " has both 'effort' and 'table'; give one");
+    if (!effort && !table) fail(f, quote(f.path) + " needs an 'effort' or a 'table'");
+    l.joint = text(joint->value, "a joint name");
+    if (effort) l.effort = number(effort->value);
+    if (table) l.table = load_table(table->value);
+    return l;
+  }
+
+  std::vector<std::pair<double, double>> load_table(const Field& f) const {
+    const std::vector<Field> rows = list(f, "a list of rows [t, effort]");
+    if (rows.empty()) fail(f, quote(f.path) + " needs at least one row [t, effort]");
+    std::vector<std::pair<double, double>> table;
+    std::string previous_t;  // as written, for the message
+    for (const Field& row : rows) {
+      if (!row.node.IsSequence() || row.node.size() != 2) fail_type(row, "a row [t, effort]");
+      const std::vector<Field> cells = items(row);
+      const double t = number(cells[0]);
+      if (!table.empty() && t <= table.back().first)
+        fail(cells[0], quote(row.path) + " has t = " + cells[0].node.Scalar() + " after t = " + previous_t +
+                           "; times must increase strictly");
+      table.emplace_back(t, number(cells[1]));
+      previous_t = cells[0].node.Scalar();
+    }
+    return table;
+  }
+
+  SolverSettings solver(const Field& f) const {
+    SolverSettings s;
+    for (const Entry& e : map(f, &kSolverKeys, "a map of solver settings").entries) {
+      const std::string& key = e.name();
+      const Field& v = e.value;
+      if (key == "method")
+        s.method = choice(v, "method", kMethods);
+      else if (key == "integrator")
+        s.integrator = choice(v, "integrator", kIntegrators);
+      else if (key == "linear")
+        s.linear = choice(v, "linear solver", kLinearSolvers);
+      else if (key == "tolerance")
+        s.tolerance = number(v, Bound::positive);
+      else if (key == "step")
+        s.step = number(v, Bound::positive);
+      else if (key == "max_step")
+        s.max_step = number(v, Bound::non_negative);  // 0: no limit
+      else if (key == "projection_tolerance")
+        s.projection_tolerance = number(v, Bound::positive);
+      else if (key == "max_projection_iterations")
+        s.max_projection_iterations = positive_integer(v);
+      else if (key == "baumgarte_alpha")
+        s.baumgarte_alpha = number(v, Bound::non_negative);
+      else if (key == "baumgarte_beta")
+        s.baumgarte_beta = number(v, Bound::non_negative);
+    }
+    return s;
+  }
+
+  OutputSettings outputs(const Field& f) const {
+    OutputSettings o;
+    for (const Entry& e : map(f, &kOutputKeys, "a map of output settings").entries) {
+      const std::string& key = e.name();
+      if (key == "every")
+        o.every = number(e.value, Bound::positive);
+      else if (key == "bodies")
+        selection(e.value, o.all_bodies, o.bodies);
+      else if (key == "joints")
+        selection(e.value, o.all_joints, o.joints);
+      else if (key == "points")
+        for (const Entry& p : map(e.value, nullptr, "a map of point names").entries) o.points.push_back(point(p));
+    }
+    return o;
+  }
+
+  PointOutput point(const Entry& e) const {
+    const Map m = map(e.value, &kPointKeys, "a map with 'link' and 'xyz'");
+    PointOutput p;
+    p.name = e.name();
+    p.where = where(e);
+    const Entry* link = m.find("link");
+    if (!link) fail(e.key, quote(e.key.path) + " needs a 'link'");
+    p.link = text(link->value, "a link name");
+    if (const Entry* xyz = m.find("xyz")) p.xyz = vec3(xyz->value);
+    return p;
+  }
+
+  RenderSettings render(const Field& f) const {
+    RenderSettings r;
+    const Map m = map(f, nullptr, "a map of render settings");
+    if (const Entry* enabled = m.find("enabled")) r.enabled = boolean(enabled->value);
+    flatten(m, "", r.values);
+    return r;
+  }
+
+  // Render settings other than 'enabled' as text under dotted keys ("camera.position").
+  void flatten(const Map& m, const std::string& prefix, std::map<std::string, std::string>& values) const {
+    for (const Entry& e : m.entries) {
+      const std::string key = prefix + e.name();
+      if (key == "enabled") continue;
+      if (e.value.node.IsMap())
+        flatten(map(e.value, nullptr, "a map"), key + ".", values);
+      else if (!values.emplace(key, yaml_text(e.value.node)).second)
+        fail(e.key, "duplicate key " + quote(e.key.path));
+    }
+  }
+};
+
+}  // namespace
+
+const std::vector<std::string>& known_effects() {
+  static const std::vector<std::string> effects = {"gravity",       "springs",   "dampers",
+                                                   "joint_damping", "reactions", "energy"};
+  return effects;
+}
+
+Scene parse_scene_file(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    std::error_code ec;
+    throw InputError({path, 0}, fs::exists(path, ec) ? "cannot read the file" : "no such file");
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_scene_string(text.str(), path, fs::path(path).parent_path().string(), overrides);
+}
+
+Scene parse_scene_string(const std::string& yaml, const std::string& file, const std::string& base_dir,
+                         const std::vector<std::string>& overrides) {
+  YAML::Node root = load_document(yaml, file);
+  std::set<std::string> written;
+  for (const std::string& o : overrides) apply_override(root, o, written);
+  return Reader(file, std::move(written)).scene(root, base_dir);
+}
+
+}  // namespace loopsim

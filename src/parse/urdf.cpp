@@ -35,7 +35,7 @@ const std::map<std::string, ElementSchema>& schema() {
   static const std::map<std::string, ElementSchema> s = {
       {"robot", {{"name", "version"},
                  {"link", "joint", "material", "loop", "loop_joint", "constraint", "loop_constraint",
-                  "drake:ball_constraint", "coupling", "transmission", "gazebo"}}},
+                  "drake:ball_constraint", "coupling", "spring_damper", "transmission", "gazebo"}}},
       {"link", {{"name", "type"}, {"inertial", "visual", "collision"}}},
       {"inertial", {{}, {"origin", "mass", "inertia"}}},
       {"origin", {{"xyz", "rpy"}, {}}},
@@ -85,6 +85,7 @@ const std::map<std::string, ElementSchema>& schema() {
       {"coupling>predecessor", {{"link"}, {}}},
       {"coupling>successor", {{"link"}, {}}},
       {"ratio", {{"value"}, {}}},
+      {"spring_damper", {{"name", "stiffness", "damping", "free_length"}, {"predecessor", "successor"}}},
       {"offset", {{"value"}, {}}},
       {"transmission", {{}, {}, true}},
       {"gazebo", {{}, {}, true}},
@@ -96,7 +97,7 @@ const std::map<std::string, ElementSchema>& schema() {
 size_t numeric_arity(const std::string& tag, const std::string& attr) {
   static const std::set<std::string> triples{"xyz", "rpy", "size", "scale"};
   static const std::set<std::string> scalars{"ixx", "ixy", "ixz", "iyy", "iyz", "izz", "radius", "length", "lower", "upper",
-                                             "effort", "velocity", "damping", "friction", "multiplier", "offset",
+                                             "effort", "velocity", "damping", "friction", "multiplier", "offset", "stiffness", "free_length",
                                              "rising", "falling", "reference_position", "soft_lower_limit",
                                              "soft_upper_limit", "k_position", "k_velocity"};
   if (triples.count(attr)) return 3;
@@ -628,6 +629,21 @@ class Reader {
         if (pa) j.X_PJ.p = vec3(pa, "value", Vec3::Zero());
         if (pb) j.X_CJ.p = vec3(pb, "value", Vec3::Zero());
         spec.loops.push_back(std::move(j));
+      } else if (tag == "spring_damper") {
+        SpringDamperSpec sd;
+        sd.where = at(e);
+        sd.name = required(e, "name", "<spring_damper>");
+        const std::string what = "spring_damper '" + sd.name + "'";
+        const XMLElement* p = required_child(e, "predecessor", what);
+        const XMLElement* c = required_child(e, "successor", what);
+        sd.predecessor = link_attr(p, "link", what + " <predecessor>");
+        sd.successor = link_attr(c, "link", what + " <successor>");
+        sd.p_P = pose_of(p).p;
+        sd.p_S = pose_of(c).p;
+        sd.stiffness = number(e, "stiffness", 0.0);
+        sd.damping = number(e, "damping", 0.0);
+        sd.free_length = number(e, "free_length", 0.0);
+        spec.spring_dampers.push_back(sd);
       } else if (tag == "coupling") {
         CouplingSpec c;
         c.spelling = "coupling";

@@ -1,6 +1,8 @@
 #include "solver/assembly.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/QR>
+#include <limits>
 #include <cmath>
 
 #include "dynamics/constraints.hpp"
@@ -28,14 +30,52 @@ double max_abs(const VecX& v, int* where = nullptr) {
 }
 }  // namespace
 
-AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOptions& options) {
+namespace {
+
+// Φ stacked with the held coordinates' residuals; the Jacobian likewise (dense).
+class Residual {
+ public:
+  Residual(const Model& m, const std::vector<CoordinateTarget>& hold)
+      : m_(m), hold_(hold), J_(make_constraint_jacobian(m)) {}
+  void operator()(const VecX& q, ConstraintWorkspace& ws, VecX& r, MatX* Jd) {
+    evaluate_constraints(m_, q, ws, phi_, Jd ? &J_ : nullptr);
+    r.resize(m_.ncn() + static_cast<int>(hold_.size()));
+    r.head(m_.ncn()) = phi_;
+    if (Jd) {
+      Jd->setZero(r.size(), m_.ngc());
+      Jd->topRows(m_.ncn()) = MatX(J_);
+    }
+    for (size_t k = 0; k < hold_.size(); ++k) {
+      const int row = m_.ncn() + static_cast<int>(k);
+      const Joint& j = m_.joints[hold_[k].joint];
+      Eigen::Matrix<double, 1, 6> gp, gs;
+      r(row) = joint_coordinate(m_, hold_[k].joint, q, hold_[k].value, &gp, &gs) - hold_[k].value;
+      if (Jd) {
+        if (j.body_p != kGround) Jd->block<1, 6>(row, 6 * j.body_p) += gp;
+        if (j.body_s != kGround) Jd->block<1, 6>(row, 6 * j.body_s) += gs;
+      }
+    }
+  }
+
+ private:
+  const Model& m_;
+  const std::vector<CoordinateTarget>& hold_;
+  RowSparse J_;
+  VecX phi_;
+};
+
+}  // namespace
+
+AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOptions& options,
+                                  const std::vector<CoordinateTarget>& hold) {
   AssemblyResult res;
   ConstraintWorkspace ws(model);
-  RowSparse J = make_constraint_jacobian(model);
+  Residual residual(model, hold);
+  MatX Jd;
   VecX phi, phi_trial;
-  evaluate_constraints(model, q, ws, phi, &J);
+  residual(q, ws, phi, &Jd);
   res.residual = max_abs(phi, &res.worst_row);
-  if (model.ncn() == 0 || res.residual <= options.tolerance) {
+  if (phi.size() == 0 || res.residual <= options.tolerance) {
     res.converged = true;
     return res;
   }
@@ -48,7 +88,6 @@ AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOpt
   int since_progress = 0;
   double best = res.residual;
   for (res.iterations = 0; res.iterations < options.max_iterations; ++res.iterations) {
-    const MatX Jd(J);
     const MatX JW = Jd * w_inv.asDiagonal();
     MatX A = JW * Jd.transpose();
     const double scale = std::max(A.diagonal().maxCoeff(), 1e-300);
@@ -58,7 +97,7 @@ AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOpt
     VecX q_trial = q;
     apply_increment(q_trial, dq);
     ConstraintWorkspace ws_trial = ws;
-    evaluate_constraints(model, q_trial, ws_trial, phi_trial, nullptr);
+    residual(q_trial, ws_trial, phi_trial, nullptr);
     const double f = phi.squaredNorm(), f_trial = phi_trial.squaredNorm();
     // Gain ratio: actual over predicted decrease of ½‖Φ‖² for the damped linear model.
     const VecX lin = phi + Jd * dq;
@@ -67,7 +106,7 @@ AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOpt
     if (f_trial < f && rho > 0) {
       q = q_trial;
       ws = ws_trial;
-      evaluate_constraints(model, q, ws, phi, &J);
+      residual(q, ws, phi, &Jd);
       mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
       mu = std::max(mu, 1e-15);
       nu = 2.0;
@@ -89,7 +128,7 @@ AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOpt
       ++res.restarts;
       perturb.apply(q, model.nb(), 0.05 * L, 0.05);
       ws = ConstraintWorkspace(model);
-      evaluate_constraints(model, q, ws, phi, &J);
+      residual(q, ws, phi, &Jd);
       res.residual = max_abs(phi, &res.worst_row);
       best = res.residual;
       since_progress = 0;
@@ -98,6 +137,40 @@ AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOpt
     }
   }
   return res;
+}
+
+double assemble_velocities(const Model& model, const VecX& q, const std::vector<CoordinateTarget>& rates, VecX& v) {
+  const int n = model.ngc(), m = model.ncn() + static_cast<int>(rates.size());
+  v = VecX::Zero(n);
+  if (m == 0 || n == 0) return 0.0;
+  ConstraintWorkspace ws(model);
+  RowSparse J = make_constraint_jacobian(model);
+  VecX phi;
+  evaluate_constraints(model, q, ws, phi, &J);
+  MatX A = MatX::Zero(m, n);
+  VecX b = VecX::Zero(m);
+  A.topRows(model.ncn()) = MatX(J);
+  for (size_t k = 0; k < rates.size(); ++k) {
+    const int row = model.ncn() + static_cast<int>(k);
+    const Joint& j = model.joints[rates[k].joint];
+    Eigen::Matrix<double, 1, 6> gp, gs;
+    joint_coordinate(model, rates[k].joint, q, std::numeric_limits<double>::quiet_NaN(), &gp, &gs);
+    if (j.body_p != kGround) A.block<1, 6>(row, 6 * j.body_p) += gp;
+    if (j.body_s != kGround) A.block<1, 6>(row, 6 * j.body_s) += gs;
+    b(row) = rates[k].value;
+  }
+  // Minimum kinetic-energy norm: v = M^{-1/2} w with w the minimum-norm solution of A M^{-1/2} w = b.
+  VecX s(n);
+  for (int i = 0; i < model.nb(); ++i) {
+    const Body& body = model.bodies[i];
+    s.segment<3>(6 * i).setConstant(1.0 / std::sqrt(body.mass));
+    for (int k = 0; k < 3; ++k) s(6 * i + 3 + k) = 1.0 / std::sqrt(std::max(body.inertia(k, k), 1e-300));
+  }
+  const MatX As = A * s.asDiagonal();
+  Eigen::CompleteOrthogonalDecomposition<MatX> cod(As);
+  cod.setThreshold(1e-10);
+  v = s.asDiagonal() * cod.solve(b);
+  return (A * v - b).cwiseAbs().maxCoeff();
 }
 
 }  // namespace loopsim

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "model/model.hpp"
 
@@ -30,9 +31,23 @@ struct AssemblyResult {
   int worst_row = -1;         // row of the largest |Φ_i|
 };
 
+// A joint coordinate held at a value during assembly (scene `hold`), or a joint rate.
+struct CoordinateTarget {
+  int joint = -1;   // index in Model::joints (a joint with a scalar coordinate)
+  double value = 0.0;
+};
+
 // Characteristic length of the model (m): the largest joint-frame offset from a body COM.
 double characteristic_length(const Model& model);
 
-AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOptions& options = {});
+// Rows of the residual beyond ncn are the held coordinates, in order (worst_row may point there).
+AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOptions& options = {},
+                                  const std::vector<CoordinateTarget>& hold = {});
+
+// Consistent velocities: the v closest to zero in the kinetic-energy norm with Φ_q v = 0 and the
+// given joint rates (minimum-norm least squares through a complete orthogonal decomposition, so
+// redundant rows are harmless). Returns max |residual| of those rows (non-zero when the given rates
+// contradict the constraints).
+double assemble_velocities(const Model& model, const VecX& q, const std::vector<CoordinateTarget>& rates, VecX& v);
 
 }  // namespace loopsim

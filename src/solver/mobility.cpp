@@ -67,6 +67,26 @@ int constraint_rank(const Model& model, const VecX& q, double tolerance, std::ve
   return rank;
 }
 
+GenericRank generic_rank(const Model& model, const VecX& q, const MobilityOptions& options) {
+  GenericRank g;
+  g.rank_at_q = g.rank = constraint_rank(model, q, options.rank_tolerance);
+  g.q_generic = q;
+  Perturbation perturb(0xC0FFEEu);
+  const double L = characteristic_length(model);
+  for (int k = 0; k < options.samples && model.ncn() > 0; ++k) {
+    VecX qk = q;
+    perturb.apply(qk, model.nb(), options.perturbation * L, options.perturbation);
+    if (!assemble_positions(model, qk).converged) continue;
+    const int r = constraint_rank(model, qk, options.rank_tolerance);
+    if (r > g.rank) {
+      g.rank = r;
+      g.q_generic = qk;
+    }
+  }
+  constraint_rank(model, g.q_generic, options.rank_tolerance, &g.redundant_rows);
+  return g;
+}
+
 MobilityReport analyze_mobility(const Model& model, const MobilityOptions& options) {
   MobilityReport rep;
   rep.ngc = model.ngc();
@@ -90,25 +110,13 @@ MobilityReport analyze_mobility(const Model& model, const MobilityOptions& optio
   }
   rep.closed_at_zero = rep.zero_pose_residual <= AssemblyOptions{}.tolerance;
   rep.q_zero = q;
-  rep.rank_at_zero = constraint_rank(model, q, options.rank_tolerance);
-  rep.rank = rep.rank_at_zero;
-  VecX q_generic = q;
-  Perturbation perturb(0xC0FFEEu);
-  const double L = characteristic_length(model);
-  for (int k = 0; k < options.samples && model.ncn() > 0; ++k) {
-    VecX qk = q;
-    perturb.apply(qk, model.nb(), options.perturbation * L, options.perturbation);
-    if (!assemble_positions(model, qk).converged) continue;
-    const int r = constraint_rank(model, qk, options.rank_tolerance);
-    if (r > rep.rank) {
-      rep.rank = r;
-      q_generic = qk;
-    }
-  }
+  const GenericRank g = generic_rank(model, q, options);
+  rep.rank_at_zero = g.rank_at_q;
+  rep.rank = g.rank;
   rep.dof_at_zero = rep.ngc - rep.rank_at_zero;
   rep.dof_rank = rep.ngc - rep.rank;
   rep.singular_at_zero = rep.rank_at_zero < rep.rank;
-  constraint_rank(model, q_generic, options.rank_tolerance, &rep.redundant_rows);
+  rep.redundant_rows = g.redundant_rows;
   return rep;
 }
 

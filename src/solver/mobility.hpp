@@ -41,6 +41,16 @@ struct MobilityReport {
 // Rank of Φ_q at q (scaled as above); redundant rows in model order when `redundant` is given.
 int constraint_rank(const Model& model, const VecX& q, double tolerance, std::vector<int>* redundant = nullptr);
 
+// The generic rank near an assembled pose q: the largest rank of Φ_q at q and at a few assembled
+// poses nearby; redundant rows (model order) are those at the pose of that rank.
+struct GenericRank {
+  int rank_at_q = 0;
+  int rank = 0;
+  std::vector<int> redundant_rows;
+  VecX q_generic;
+};
+GenericRank generic_rank(const Model& model, const VecX& q, const MobilityOptions& options = {});
+
 // Throws InputError naming the worst constraint when the zero pose cannot be assembled.
 MobilityReport analyze_mobility(const Model& model, const MobilityOptions& options = {});
 

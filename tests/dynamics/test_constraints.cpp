@@ -159,6 +159,42 @@ TEST(Constraints, JacobianMatchesFiniteDifferencesForEveryType) {
   }
 }
 
+// γ = −(d/dt Φ_q) v along the motion with constant ṙ and ω' (q(t) = q ⊞ t·v exactly): central
+// differences of Φ_q(q(t))·v with ε = 1e-6; same error budget as the Jacobian test.
+void expect_gamma_matches_fd(const Model& m, const VecX& q, const VecX& v) {
+  ConstraintWorkspace ws(m);
+  RowSparse J = make_constraint_jacobian(m);
+  VecX phi, gamma;
+  evaluate_gamma(m, q, v, ws, gamma);
+  const double eps = 1e-6;
+  VecX qp = q, qm = q;
+  apply_increment(qp, eps * v);
+  apply_increment(qm, -eps * v);
+  evaluate_constraints(m, qp, ws, phi, &J);
+  const VecX plus = J * v;
+  evaluate_constraints(m, qm, ws, phi, &J);
+  const VecX minus = J * v;
+  const VecX fd = -(plus - minus) / (2 * eps);
+  for (int r = 0; r < m.ncn(); ++r) EXPECT_NEAR(gamma(r), fd(r), 1e-7) << m.row_labels[r];
+}
+
+VecX random_velocity(int nb, std::uint64_t seed) {
+  Perturbation rng(seed);
+  VecX v(6 * nb);
+  for (int i = 0; i < v.size(); ++i) v(i) = 2.0 * rng.uniform();
+  return v;
+}
+
+TEST(Constraints, GammaMatchesFiniteDifferencesForEveryType) {
+  for (JointType t : kLoopTypes) {
+    SCOPED_TRACE(to_string(t));
+    TwoBodies p = consistent_pair(t, 4);
+    Perturbation rng(17);
+    rng.apply(p.q, 2, 0.3, 0.3);
+    expect_gamma_matches_fd(p.model, p.q, random_velocity(2, 23));
+  }
+}
+
 TEST(Constraints, CouplingRowsAndTheirJacobian) {
   // Mimic (revolute on revolute) and a coupling of a prismatic joint to a revolute one, on
   // joints that share a parent body and ones that do not: up to four bodies in one row.
@@ -184,6 +220,18 @@ TEST(Constraints, CouplingRowsAndTheirJacobian) {
   Perturbation rng(5);
   rng.apply(q, m.nb(), 0.2, 0.2);
   expect_jacobian_matches_fd(m, q);
+  expect_gamma_matches_fd(m, q, random_velocity(m.nb(), 8));
+  // The coordinate rate is the directional derivative of the coordinate (central differences).
+  const VecX v = random_velocity(m.nb(), 9);
+  for (int j = 0; j < 4; ++j) {
+    const auto rates = joint_coordinate_rates(m, j, q, v, std::numeric_limits<double>::quiet_NaN());
+    VecX qp = q, qm = q;
+    apply_increment(qp, 1e-6 * v);
+    apply_increment(qm, -1e-6 * v);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double fd = (joint_coordinate(m, j, qp, nan) - joint_coordinate(m, j, qm, nan)) / 2e-6;
+    EXPECT_NEAR(rates.rate, fd, 1e-8) << m.joints[j].name;
+  }
 }
 
 TEST(Constraints, JointAngleUnwrapsPastHalfATurn) {

@@ -1,0 +1,361 @@
+// Scene files: every key into the Scene, defaults, the model path, --set overrides, and every
+// error as one "FILE:LINE: error: MESSAGE" line at the offending key or value.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "parse/scene_yaml.hpp"
+#include "test_util.hpp"
+
+namespace loopsim {
+namespace {
+
+// A scene from text, named t.yaml in the folder /scenes.
+Scene parse(const std::string& yaml, const std::vector<std::string>& overrides = {}) {
+  return parse_scene_string(yaml, "t.yaml", "/scenes", overrides);
+}
+
+// The error text parse() throws, or "" when it succeeds.
+std::string error_of(const std::string& yaml, const std::vector<std::string>& overrides = {}) {
+  try {
+    parse(yaml, overrides);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const std::string kModel = "model: m.urdf\n";
+const std::string kSolverKeys =
+    "method, integrator, linear, tolerance, step, max_step, projection_tolerance, max_projection_iterations, "
+    "baumgarte_alpha, baumgarte_beta";
+const std::string kSceneKeys = "model, duration, gravity, initial, effects, loads, solver, outputs, render";
+const std::string kEffects = "gravity, springs, dampers, joint_damping, reactions, energy";
+
+// ---------------------------------------------------------------------------------------------
+// Reading
+
+TEST(Scene, FullFileFillsEveryField) {
+  const std::string file = test::data("scenes/full.yaml");
+  const Scene s = parse_scene_file(file);
+  const auto at = [&](int line) { return SourceLocation{file, line}; };
+  const auto same = [](const SourceLocation& a, const SourceLocation& b) {
+    return a.file == b.file && a.line == b.line;
+  };
+
+  EXPECT_EQ(s.file, file);
+  EXPECT_EQ(s.name, "full");
+  EXPECT_EQ(s.model, test::data("scenes") + "/../../../models/examples/four_bar.urdf");
+  EXPECT_TRUE(std::filesystem::exists(s.model)) << "resolved against the scene's folder";
+  EXPECT_TRUE(same(s.model_where, at(2)));
+  EXPECT_EQ(s.duration, 10.0);
+  EXPECT_EQ(s.gravity, Vec3(0, -9.81, 0));
+
+  ASSERT_EQ(s.initial.size(), 2u);
+  EXPECT_EQ(s.initial.at("crank").position, 0.5);
+  EXPECT_EQ(s.initial.at("crank").velocity, -1.0);
+  EXPECT_TRUE(same(s.initial.at("crank").where, at(7)));
+  EXPECT_FALSE(s.initial.at("rocker").position.has_value());
+  EXPECT_EQ(s.initial.at("rocker").velocity, 2.0);
+  EXPECT_EQ(s.hold, std::vector<std::string>{"crank"});
+  EXPECT_TRUE(same(s.hold_where, at(9)));
+
+  EXPECT_EQ(s.effects, (std::vector<std::string>{"gravity", "springs"}));
+  EXPECT_TRUE(same(s.effects_where, at(10)));
+
+  ASSERT_EQ(s.loads.size(), 2u);
+  EXPECT_EQ(s.loads[0].joint, "crank");
+  EXPECT_EQ(s.loads[0].effort, 0.033);
+  EXPECT_TRUE(s.loads[0].table.empty());
+  EXPECT_TRUE(same(s.loads[0].where, at(12)));
+  EXPECT_EQ(s.loads[1].joint, "j2");
+  EXPECT_FALSE(s.loads[1].effort.has_value());
+  EXPECT_EQ(s.loads[1].table, (std::vector<std::pair<double, double>>{{0, 0}, {1, 2.5}, {2.5, -1}}));
+  EXPECT_TRUE(same(s.loads[1].where, at(13)));
+
+  const SolverSettings& v = s.solver;
+  EXPECT_EQ(v.method, "lp");
+  EXPECT_EQ(v.integrator, "rk4");
+  EXPECT_EQ(v.linear, "schur");
+  EXPECT_EQ(v.tolerance, 1e-6);
+  EXPECT_EQ(v.step, 2e-3);
+  EXPECT_EQ(v.max_step, 0.01);
+  EXPECT_EQ(v.projection_tolerance, 1e-12);
+  EXPECT_EQ(v.max_projection_iterations, 40);
+  EXPECT_EQ(v.baumgarte_alpha, 5.0);
+  EXPECT_EQ(v.baumgarte_beta, 6.0);
+  EXPECT_TRUE(same(v.where, at(15)));
+
+  const OutputSettings& o = s.outputs;
+  EXPECT_EQ(o.every, 0.05);
+  EXPECT_TRUE(o.all_bodies);
+  EXPECT_TRUE(o.bodies.empty());
+  EXPECT_FALSE(o.all_joints);
+  EXPECT_EQ(o.joints, (std::vector<std::string>{"crank", "rocker"}));
+  ASSERT_EQ(o.points.size(), 2u);
+  EXPECT_EQ(o.points[0].name, "B0");
+  EXPECT_EQ(o.points[0].link, "crank");
+  EXPECT_EQ(o.points[0].xyz, Vec3(0, 1, 0));
+  EXPECT_TRUE(same(o.points[0].where, at(31)));
+  EXPECT_EQ(o.points[1].name, "tip");
+  EXPECT_EQ(o.points[1].link, "rocker");
+  EXPECT_EQ(o.points[1].xyz, Vec3::Zero()) << "xyz defaults to the link origin";
+  EXPECT_TRUE(same(o.where, at(26)));
+
+  EXPECT_TRUE(s.render.enabled);
+  EXPECT_EQ(
+      s.render.values,
+      (std::map<std::string, std::string>{
+          {"width", "640"}, {"camera.position", "[1, 2, 3]"}, {"camera.target.z", "0.5"}, {"title", "four bar"}}));
+  EXPECT_TRUE(same(s.render.where, at(34)));
+}
+
+TEST(Scene, OmittedKeysKeepTheirDefaults) {
+  const Scene s = parse(kModel);
+  const Scene defaults;
+  EXPECT_EQ(s.name, "t");
+  EXPECT_EQ(s.model, "/scenes/m.urdf");
+  EXPECT_EQ(s.duration, defaults.duration);
+  EXPECT_EQ(s.gravity, Vec3(0, 0, -9.81));
+  EXPECT_TRUE(s.initial.empty());
+  EXPECT_TRUE(s.hold.empty());
+  EXPECT_FALSE(s.effects.has_value()) << "no 'effects' key: every effect of the model";
+  EXPECT_TRUE(s.loads.empty());
+  EXPECT_EQ(s.solver.method, "mlp");
+  EXPECT_EQ(s.solver.integrator, "dopri5");
+  EXPECT_EQ(s.solver.linear, "kkt");
+  EXPECT_EQ(s.solver.tolerance, 1e-8);
+  EXPECT_EQ(s.solver.step, 1e-3);
+  EXPECT_EQ(s.solver.max_step, 0.0);
+  EXPECT_EQ(s.solver.projection_tolerance, 1e-10);
+  EXPECT_EQ(s.solver.max_projection_iterations, 25);
+  EXPECT_EQ(s.outputs.every, 0.01);
+  EXPECT_FALSE(s.outputs.all_bodies);
+  EXPECT_FALSE(s.outputs.all_joints);
+  EXPECT_TRUE(s.outputs.points.empty());
+  EXPECT_FALSE(s.render.enabled);
+  EXPECT_TRUE(s.render.values.empty());
+  // Sections the file lacks are located at the file, without a line.
+  EXPECT_EQ(s.solver.where.prefix(), "t.yaml");
+  EXPECT_EQ(s.effects_where.prefix(), "t.yaml");
+}
+
+TEST(Scene, EmptyEffectsListIsNotOmitted) {
+  const Scene s = parse(kModel + "effects: []\n");
+  ASSERT_TRUE(s.effects.has_value());
+  EXPECT_TRUE(s.effects->empty());
+}
+
+TEST(Scene, ModelPathIsRelativeToTheSceneUnlessAbsolute) {
+  EXPECT_EQ(parse("model: sub/m.urdf\n").model, "/scenes/sub/m.urdf");
+  EXPECT_EQ(parse("model: /abs/m.urdf\n").model, "/abs/m.urdf");
+  EXPECT_EQ(parse_scene_string(kModel, "x.yaml", "", {}).model, "m.urdf") << "a scene in the working folder";
+}
+
+TEST(Scene, MissingFileHasNoLine) {
+  const std::string file = test::data("scenes/absent.yaml");
+  try {
+    parse_scene_file(file);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), file + ": error: no such file");
+    EXPECT_EQ(e.where().line, 0);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Errors: each case is a scene and the exact error line it gives.
+
+struct ErrorCase {
+  const char* name;
+  std::string yaml;
+  int line;  // 0: the message has no line
+  std::string message;
+};
+
+std::ostream& operator<<(std::ostream& out, const ErrorCase& c) { return out << c.name; }
+
+const std::vector<ErrorCase> kErrorCases = {
+    // the document
+    {"SyntaxUnclosedFlow", kModel + "solver: {method: lp\n", 3, "YAML syntax: end of map flow not found"},
+    {"SyntaxBadIndent", kModel + "duration: 1\n  gravity: 2\n", 3, "YAML syntax: illegal map value"},
+    {"Empty", "", 0, "the scene is empty; it needs at least a 'model' key"},
+    {"OnlyComments", "# nothing\n", 0, "the scene is empty; it needs at least a 'model' key"},
+    {"TwoDocuments", kModel + "---\nduration: 1\n", 3, "the file holds 2 YAML documents; a scene is one"},
+    {"RootNotAMap", "- a\n- b\n", 1, "the scene must be a map of keys (" + kSceneKeys + "), not a list"},
+    {"MissingModel", "# scene\nduration: 2\n", 2, "missing key 'model' (the URDF file to simulate)"},
+    {"EmptyModel", "model:\nduration: 2\n", 1, "'model' must be a file path, not empty"},
+    // keys
+    {"UnknownKey", kModel + "duraton: 2\n", 2, "unknown key 'duraton' (known: " + kSceneKeys + ")"},
+    {"UnknownSolverKey", kModel + "solver:\n  method: lp\n  tolerence: 1e-6\n", 4,
+     "unknown key 'solver.tolerence' (known: " + kSolverKeys + ")"},
+    {"DuplicateKey", kModel + "duration: 1\nduration: 2\n", 3, "duplicate key 'duration' (first at line 2)"},
+    {"DuplicateNestedKey", kModel + "solver:\n  method: lp\n  method: mlp\n", 4,
+     "duplicate key 'solver.method' (first at line 3)"},
+    {"KeyNotAName", kModel + "solver:\n  [a, b]: 1\n", 3, "keys in 'solver' must be names, not a list"},
+    // numbers
+    {"DurationNotANumber", kModel + "duration: abc\n", 2, "'duration' must be a positive number, not 'abc'"},
+    {"DurationZero", kModel + "duration: 0\n", 2, "'duration' must be a positive number, not '0'"},
+    {"DurationNegative", kModel + "duration: -1\n", 2, "'duration' must be a positive number, not '-1'"},
+    {"DurationInfinite", kModel + "duration: .inf\n", 2, "'duration' must be a positive number, not '.inf'"},
+    {"DurationEmpty", "duration:\n" + kModel, 1, "'duration' must be a positive number, not empty"},
+    {"DurationList", kModel + "duration: [1]\n", 2, "'duration' must be a positive number, not a list"},
+    {"GravityTwoNumbers", kModel + "gravity: [0, 0]\n", 2, "'gravity' must be a list of 3 numbers, not a list"},
+    {"GravityElement", kModel + "gravity:\n  - 0\n  - x\n  - 0\n", 4, "'gravity[1]' must be a number, not 'x'"},
+    // effects
+    {"UnknownEffect", kModel + "effects: [gravity, sprngs]\n", 2,
+     "unknown effect 'sprngs' in 'effects[1]' (known: " + kEffects + ")"},
+    {"EffectTwice", kModel + "effects:\n  - gravity\n  - gravity\n", 4,
+     "effect 'gravity' is listed twice in 'effects'"},
+    {"EffectsNotAList", kModel + "effects: gravity\n", 2, "'effects' must be a list of effect names, not 'gravity'"},
+    {"EffectsEmptyValue", kModel + "effects:\n", 2, "'effects' must be a list of effect names, not empty"},
+    // solver
+    {"SolverNotAMap", kModel + "solver: lp\n", 2, "'solver' must be a map of solver settings, not 'lp'"},
+    {"UnknownMethod", kModel + "solver: {method: foo}\n", 2,
+     "unknown method 'foo' in 'solver.method' (known: mlp, lp, baumgarte, none)"},
+    {"UnknownIntegrator", kModel + "solver:\n  integrator: rk5\n", 3,
+     "unknown integrator 'rk5' in 'solver.integrator' (known: rk4, dopri5, abm, implicit)"},
+    {"UnknownLinear", kModel + "solver:\n  linear: lu\n", 3,
+     "unknown linear solver 'lu' in 'solver.linear' (known: kkt, schur)"},
+    {"ToleranceZero", kModel + "solver: {tolerance: 0}\n", 2, "'solver.tolerance' must be a positive number, not '0'"},
+    {"StepNegative", kModel + "solver: {step: -1e-3}\n", 2, "'solver.step' must be a positive number, not '-1e-3'"},
+    {"ProjectionToleranceZero", kModel + "solver: {projection_tolerance: 0.0}\n", 2,
+     "'solver.projection_tolerance' must be a positive number, not '0.0'"},
+    {"MaxStepNegative", kModel + "solver: {max_step: -1}\n", 2,
+     "'solver.max_step' must be a non-negative number, not '-1'"},
+    {"BaumgarteNegative", kModel + "solver: {baumgarte_alpha: -2}\n", 2,
+     "'solver.baumgarte_alpha' must be a non-negative number, not '-2'"},
+    {"IterationsNotInteger", kModel + "solver: {max_projection_iterations: 2.5}\n", 2,
+     "'solver.max_projection_iterations' must be a positive integer, not '2.5'"},
+    // loads
+    {"LoadsNotAList", kModel + "loads: {joint: a}\n", 2, "'loads' must be a list of loads, not a map"},
+    {"LoadEffortAndTable", kModel + "loads:\n  - {joint: a, effort: 1}\n  - {joint: b, effort: 1, table: [[0, 1]]}\n",
+     4, "'loads[1]' has both 'effort' and 'table'; give one"},
+    {"LoadNeitherEffortNorTable", kModel + "loads:\n  - joint: a\n", 3, "'loads[0]' needs an 'effort' or a 'table'"},
+    {"LoadWithoutJoint", kModel + "loads:\n  - effort: 1\n", 3, "'loads[0]' needs a 'joint'"},
+    {"LoadUnknownKey", kModel + "loads:\n  - {joint: a, force: 1}\n", 3,
+     "unknown key 'loads[0].force' (known: joint, effort, table)"},
+    {"LoadEffortNotANumber", kModel + "loads:\n  - {joint: a, effort: big}\n", 3,
+     "'loads[0].effort' must be a number, not 'big'"},
+    {"TableEmpty", kModel + "loads:\n  - {joint: a, table: []}\n", 3,
+     "'loads[0].table' needs at least one row [t, effort]"},
+    {"TableNotIncreasing",
+     kModel + "loads:\n  - joint: a\n    table:\n      - [0, 0]\n      - [1, 2]\n      - [1, 3]\n", 7,
+     "'loads[0].table[2]' has t = 1 after t = 1; times must increase strictly"},
+    {"TableRowOfThree", kModel + "loads:\n  - joint: a\n    table:\n      - [0, 1, 2]\n", 5,
+     "'loads[0].table[0]' must be a row [t, effort], not a list"},
+    // initial
+    {"HoldNotAList", kModel + "initial:\n  hold: crank\n", 3, "'initial.hold' must be a list of names, not 'crank'"},
+    {"HoldItemNotAName", kModel + "initial:\n  hold: [{a: 1}]\n", 3, "'initial.hold[0]' must be a name, not a map"},
+    {"InitialUnknownKey", kModel + "initial:\n  joint: {}\n", 3, "unknown key 'initial.joint' (known: joints, hold)"},
+    {"InitialJointWithoutValues", kModel + "initial:\n  joints:\n    crank: {}\n", 4,
+     "'initial.joints.crank' needs 'position' and/or 'velocity'"},
+    {"InitialJointUnknownKey", kModel + "initial:\n  joints:\n    crank: {angle: 1}\n", 4,
+     "unknown key 'initial.joints.crank.angle' (known: position, velocity)"},
+    {"InitialPositionNotANumber", kModel + "initial:\n  joints:\n    crank:\n      position: up\n", 5,
+     "'initial.joints.crank.position' must be a number, not 'up'"},
+    // outputs
+    {"EveryZero", kModel + "outputs: {every: 0}\n", 2, "'outputs.every' must be a positive number, not '0'"},
+    {"BodiesNeitherAllNorList", kModel + "outputs: {bodies: some}\n", 2,
+     "'outputs.bodies' must be 'all' or a list of names, not 'some'"},
+    {"PointWithoutLink", kModel + "outputs:\n  points:\n    B0: {xyz: [0, 1, 0]}\n", 4,
+     "'outputs.points.B0' needs a 'link'"},
+    {"PointXyzTwoNumbers", kModel + "outputs:\n  points:\n    B0: {link: crank, xyz: [0, 1]}\n", 4,
+     "'outputs.points.B0.xyz' must be a list of 3 numbers, not a list"},
+    {"PointXyzElement", kModel + "outputs:\n  points:\n    B0:\n      link: crank\n      xyz: [0, a, 0]\n", 6,
+     "'outputs.points.B0.xyz[1]' must be a number, not 'a'"},
+    {"PointsNotAMap", kModel + "outputs:\n  points: [B0]\n", 3,
+     "'outputs.points' must be a map of point names, not a list"},
+    // render
+    {"RenderEnabledNotABool", kModel + "render: {enabled: maybe}\n", 2,
+     "'render.enabled' must be true or false, not 'maybe'"},
+    {"RenderFlattenedTwice", kModel + "render:\n  camera.fov: 40\n  camera:\n    fov: 50\n", 5,
+     "duplicate key 'render.camera.fov'"},
+    // values shown on one line
+    {"MultiLineValue", kModel + "duration: |\n  one\n  two\n", 2,
+     "'duration' must be a positive number, not 'one\\ntwo\\n'"},
+};
+
+class SceneError : public ::testing::TestWithParam<ErrorCase> {};
+
+TEST_P(SceneError, IsOneLineAtTheOffendingKey) {
+  const ErrorCase& c = GetParam();
+  try {
+    parse(c.yaml);
+    FAIL() << "no error for:\n" << c.yaml;
+  } catch (const InputError& e) {
+    const std::string prefix = c.line > 0 ? "t.yaml:" + std::to_string(c.line) : "t.yaml";
+    EXPECT_EQ(std::string(e.what()), prefix + ": error: " + c.message);
+    EXPECT_EQ(e.where().line, c.line);
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << "one line";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Scene, SceneError, ::testing::ValuesIn(kErrorCases),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+TEST(Scene, LongValuesAreCutInMessages) {
+  const std::string message = error_of(kModel + "duration: " + std::string(100, 'x') + "\n");
+  EXPECT_EQ(message, "t.yaml:2: error: 'duration' must be a positive number, not '" + std::string(60, 'x') + "...'");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Overrides
+
+TEST(SceneOverride, ChangesValues) {
+  const std::string yaml =
+      kModel + "duration: 10\nsolver:\n  method: mlp\n  tolerance: 1e-8\noutputs:\n  every: 0.01\n";
+  const Scene s = parse(yaml, {"solver.tolerance=1e-6", "duration=2", "solver.method=lp", "outputs.every=0.05"});
+  EXPECT_EQ(s.solver.tolerance, 1e-6);
+  EXPECT_EQ(s.duration, 2.0);
+  EXPECT_EQ(s.solver.method, "lp");
+  EXPECT_EQ(s.outputs.every, 0.05);
+  EXPECT_EQ(s.solver.where.prefix(), "t.yaml:3") << "the section itself still comes from the file";
+}
+
+TEST(SceneOverride, LastOneWins) { EXPECT_EQ(parse(kModel, {"duration=2", "duration=3"}).duration, 3.0); }
+
+TEST(SceneOverride, CreatesKnownKeysAndSections) {
+  const Scene s =
+      parse(kModel + "render: {enabled: true}\n",
+            {"solver.step=1e-4", "gravity=[0, 0, -1.62]", "effects=[]", "initial.joints.crank.position=0.5",
+             "initial.hold=[crank]", "outputs.points.P.link=crank", "render.camera.fov=30", "model=other.urdf"});
+  EXPECT_EQ(s.solver.step, 1e-4);
+  EXPECT_EQ(s.gravity, Vec3(0, 0, -1.62));
+  ASSERT_TRUE(s.effects.has_value());
+  EXPECT_TRUE(s.effects->empty());
+  EXPECT_EQ(s.initial.at("crank").position, 0.5);
+  EXPECT_EQ(s.hold, std::vector<std::string>{"crank"});
+  ASSERT_EQ(s.outputs.points.size(), 1u);
+  EXPECT_EQ(s.outputs.points[0].link, "crank");
+  EXPECT_EQ(s.render.values.at("camera.fov"), "30");
+  EXPECT_EQ(s.model, "/scenes/other.urdf") << "relative to the scene file, like the file's own value";
+  EXPECT_EQ(s.model_where.prefix(), "--set");
+}
+
+TEST(SceneOverride, Errors) {
+  const std::string yaml = kModel + "solver: {method: mlp}\n";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"solver.tol=1", "unknown key 'solver.tol' (known: " + kSolverKeys + ")"},
+      {"solve.method=lp", "unknown key 'solve' (known: " + kSceneKeys + ")"},
+      {"duration.x=1", "unknown key 'duration.x' ('duration' has no keys)"},
+      {"solver.=1", "unknown key 'solver.' (known: " + kSolverKeys + ")"},
+      {"duration", "'duration' is not of the form KEY=VALUE"},
+      {"solver.tolerance=[1,", "YAML syntax in the value of 'solver.tolerance': end of sequence flow not found"},
+      // overridden values are validated as usual, and reported at --set
+      {"duration=abc", "'duration' must be a positive number, not 'abc'"},
+      {"solver.method=foo", "unknown method 'foo' in 'solver.method' (known: mlp, lp, baumgarte, none)"},
+      {"solver={method: lp, step: 0}", "'solver.step' must be a positive number, not '0'"},
+      {"outputs.points.P.xyz=[1, 2, 3]", "'outputs.points.P' needs a 'link'"},
+  };
+  for (const auto& [override_text, message] : cases)
+    EXPECT_EQ(error_of(yaml, {override_text}), "--set: error: " + message) << override_text;
+  EXPECT_EQ(error_of(kModel + "solver: lp\n", {"solver.method=mlp"}),
+            "--set: error: cannot set 'solver.method': 'solver' is not a map");
+  // A problem of the file's own keys stays at its line.
+  EXPECT_EQ(error_of(kModel + "duration: 1\nduration: 2\n", {"duration=3"}),
+            "t.yaml:3: error: duplicate key 'duration' (first at line 2)");
+}
+
+}  // namespace
+}  // namespace loopsim

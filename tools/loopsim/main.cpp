@@ -7,6 +7,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("loopsim ") + LOOPSIM_VERSION);
   auto check = loopsim::cli::add_check(app);
+  auto run = loopsim::cli::add_run(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -14,6 +15,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (app.got_subcommand("check")) return check();
+    if (app.got_subcommand("run")) return run();
   } catch (const std::exception& e) {
     std::cerr << "loopsim: error: " << e.what() << "\n";
     return loopsim::cli::kExitFailed;

@@ -1,0 +1,109 @@
+#include "io/csv_outputs.hpp"
+
+#include <cerrno>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+
+#include "dynamics/constraints.hpp"
+#include "dynamics/kinematics.hpp"
+
+namespace loopsim {
+
+CsvFile::CsvFile(const std::string& path) : path_(path) {
+  f_ = std::fopen(path.c_str(), "w");
+  if (!f_) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+}
+
+CsvFile::~CsvFile() {
+  if (f_) std::fclose(f_);
+}
+
+void CsvFile::header(const std::vector<std::string>& columns) {
+  for (size_t i = 0; i < columns.size(); ++i) std::fprintf(f_, i ? ",%s" : "%s", columns[i].c_str());
+  std::fputc('\n', f_);
+  std::fflush(f_);
+}
+
+void CsvFile::row(const std::vector<double>& values) {
+  // 16 significant digits: a value read back differs from the computed one by at most ~1 ulp·10.
+  for (size_t i = 0; i < values.size(); ++i) std::fprintf(f_, i ? ",%.16g" : "%.16g", values[i]);
+  std::fputc('\n', f_);
+  std::fflush(f_);
+}
+
+BodiesCsv::BodiesCsv(const Model& model, const OutputSettings& out, const std::string& path) : model_(model), csv_(path) {
+  if (out.all_bodies)
+    for (size_t l = 0; l < model.links.size(); ++l) links_.push_back(static_cast<int>(l));
+  else
+    for (const auto& name : out.bodies) links_.push_back(model.find_link(name));
+  std::vector<std::string> cols{"t"};
+  for (int l : links_)
+    for (const char* c : {".x", ".y", ".z", ".qw", ".qx", ".qy", ".qz"}) cols.push_back(model.links[l].name + c);
+  csv_.header(cols);
+}
+
+void BodiesCsv::sample(double t, const VecX& q, const VecX&) {
+  row_.assign(1, t);
+  for (int l : links_) {
+    const Link& link = model_.links[l];
+    const Transform X = link.body == kGround ? link.X_BL : body_pose(q, link.body) * link.X_BL;
+    Quat p(X.R);
+    if (p.w() < 0) p.coeffs() *= -1.0;  // one sign convention: qw ≥ 0
+    row_.insert(row_.end(), {X.p.x(), X.p.y(), X.p.z(), p.w(), p.x(), p.y(), p.z()});
+  }
+  csv_.row(row_);
+}
+
+JointsCsv::JointsCsv(const Model& model, const OutputSettings& out, const std::string& path) : model_(model), csv_(path) {
+  if (out.all_joints) {
+    for (size_t j = 0; j < model.joints.size(); ++j)
+      if (has_scalar_coordinate(model.joints[j].type)) joints_.push_back(static_cast<int>(j));
+  } else {
+    for (const auto& name : out.joints) joints_.push_back(model.find_joint(name));
+  }
+  reference_.assign(joints_.size(), std::numeric_limits<double>::quiet_NaN());
+  std::vector<std::string> cols{"t"};
+  for (int j : joints_) {
+    cols.push_back(model.joints[j].name + ".q");
+    cols.push_back(model.joints[j].name + ".qd");
+  }
+  csv_.header(cols);
+}
+
+void JointsCsv::sample(double t, const VecX& q, const VecX& v) {
+  row_.assign(1, t);
+  for (size_t k = 0; k < joints_.size(); ++k) {
+    const CoordinateRates r = joint_coordinate_rates(model_, joints_[k], q, v, reference_[k]);
+    if (model_.joints[joints_[k]].type != JointType::Prismatic) reference_[k] = r.value;
+    row_.push_back(r.value);
+    row_.push_back(r.rate);
+  }
+  csv_.row(row_);
+}
+
+PointsCsv::PointsCsv(const Model& model, const OutputSettings& out, const std::string& path) : model_(model), csv_(path) {
+  std::vector<std::string> cols{"t"};
+  for (const auto& p : out.points) {
+    const Link& link = model.links[model.find_link(p.link)];
+    points_.push_back({link.body, link.X_BL * p.xyz});
+    for (const char* c : {".x", ".y", ".z", ".vx", ".vy", ".vz"}) cols.push_back(p.name + c);
+  }
+  csv_.header(cols);
+}
+
+void PointsCsv::sample(double t, const VecX& q, const VecX& v) {
+  row_.assign(1, t);
+  for (const Point& p : points_) {
+    Vec3 x = p.s, xd = Vec3::Zero();
+    if (p.body != kGround) {
+      const Transform X = body_pose(q, p.body);
+      x = X * p.s;
+      xd = v.segment<3>(6 * p.body) + X.R * v.segment<3>(6 * p.body + 3).cross(p.s);
+    }
+    row_.insert(row_.end(), {x.x(), x.y(), x.z(), xd.x(), xd.y(), xd.z()});
+  }
+  csv_.row(row_);
+}
+
+}  // namespace loopsim

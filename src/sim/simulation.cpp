@@ -1,0 +1,256 @@
+#include "sim/simulation.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <sstream>
+
+#include "dynamics/kinematics.hpp"
+#include "solver/assembly.hpp"
+#include "solver/mobility.hpp"
+
+namespace loopsim {
+
+Method method_from_string(const std::string& s) {
+  if (s == "mlp") return Method::Mlp;
+  if (s == "lp") return Method::Lp;
+  if (s == "baumgarte") return Method::Baumgarte;
+  if (s == "none") return Method::None;
+  throw std::invalid_argument("unknown method '" + s + "'");
+}
+
+namespace {
+
+std::string fmt(double x, int precision = 4) {
+  std::ostringstream s;
+  s.precision(precision);
+  s << x;
+  return s.str();
+}
+
+double cpu_seconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
+
+void normalize_quaternions(VecX& q, int nb) {
+  for (int b = 0; b < nb; ++b) q.segment<4>(7 * b + 3).normalize();
+}
+
+// Cubic Hermite interpolation of y between (t0, y0, f0) and (t1, y1, f1).
+VecX hermite(double t, double t0, const VecX& y0, const VecX& f0, double t1, const VecX& y1, const VecX& f1) {
+  const double h = t1 - t0, s = (t - t0) / h;
+  const double h00 = (1 + 2 * s) * (1 - s) * (1 - s), h10 = s * (1 - s) * (1 - s);
+  const double h01 = s * s * (3 - 2 * s), h11 = s * s * (s - 1);
+  return h00 * y0 + h10 * h * f0 + h01 * y1 + h11 * h * f1;
+}
+
+}  // namespace
+
+Simulation::Simulation(const Model& model, const Scene& scene)
+    : model_(model), scene_(scene), effects_(make_effects(model, scene)), method_(method_from_string(scene.solver.method)) {
+  BaumgarteGains gains;
+  gains.enabled = method_ == Method::Baumgarte;
+  gains.alpha = scene.solver.baumgarte_alpha;
+  gains.beta = scene.solver.baumgarte_beta;
+  const LinearSolverKind linear = scene.solver.linear == "schur" ? LinearSolverKind::Schur : LinearSolverKind::Augmented;
+  dynamics_ = std::make_unique<Dynamics>(model_, effects_, linear, gains);
+  projection_.method = method_ == Method::Lp ? ProjectionMethod::Lp : ProjectionMethod::Mlp;
+  projection_.tolerance = scene.solver.projection_tolerance;
+  projection_.max_iterations = scene.solver.max_projection_iterations;
+  for (const auto& [name, init] : scene.initial) {
+    bool tree = false;
+    for (const auto& j : model.tree_joints) tree = tree || j.name == name;
+    if (!tree && model.find_joint(name) < 0)
+      throw InputError(init.where, "initial value for unknown joint '" + name + "' (not a joint or loop of " + model.file + ")");
+  }
+  for (const auto& name : scene.hold) {
+    const int j = model.find_joint(name);
+    if (j < 0 || !has_scalar_coordinate(model.joints[j].type))
+      throw InputError(scene.hold_where, "cannot hold '" + name + "': not a revolute, continuous or prismatic joint or loop of " + model.file);
+  }
+  for (const auto& p : scene.outputs.points)
+    if (model.find_link(p.link) < 0) throw InputError(p.where, "output point '" + p.name + "' names unknown link '" + p.link + "'");
+  for (const auto& l : scene.outputs.bodies)
+    if (model.find_link(l) < 0) throw InputError(scene.outputs.where, "outputs.bodies names unknown link '" + l + "'");
+  for (const auto& j : scene.outputs.joints)
+    if (model.find_joint(j) < 0) throw InputError(scene.outputs.where, "outputs.joints names unknown joint '" + j + "'");
+}
+
+double Simulation::energy(const State& s) const {
+  return kinetic_energy(model_, s.v) + potential_energy(model_, effects_, s.q);
+}
+
+State Simulation::initial_state() {
+  std::map<std::string, double> positions;
+  for (const auto& [name, init] : scene_.initial) {
+    bool tree = false;
+    for (const auto& j : model_.tree_joints) tree = tree || j.name == name;
+    if (tree && init.position) positions[name] = *init.position;
+  }
+  State s;
+  s.q = forward_kinematics(model_, positions);
+  std::vector<CoordinateTarget> hold;
+  for (const auto& name : scene_.hold) {
+    const int j = model_.find_joint(name);
+    const auto it = scene_.initial.find(name);
+    const double value = it != scene_.initial.end() && it->second.position
+                             ? *it->second.position
+                             : joint_coordinate(model_, j, s.q, std::numeric_limits<double>::quiet_NaN());
+    hold.push_back({j, value});
+  }
+  AssemblyOptions ao;
+  ao.tolerance = std::min(1e-12, scene_.solver.projection_tolerance);
+  const AssemblyResult a = assemble_positions(model_, s.q, ao, hold);
+  if (!a.converged) {
+    const bool on_hold = a.worst_row >= model_.ncn();
+    const std::string what = on_hold ? "the held coordinate of '" + model_.joints[hold[a.worst_row - model_.ncn()].joint].name + "'"
+                                     : model_.row_labels[a.worst_row];
+    const SourceLocation where = on_hold ? scene_.hold_where : scene_.model_where;
+    throw InputError(where, "the initial state cannot be assembled: " + what + " stays violated by " + fmt(a.residual) +
+                                " after " + std::to_string(a.iterations) + " damped Newton steps");
+  }
+  // Permanently redundant rows (planar loops written in 3D, Bricard's linkage) are switched off:
+  // they are implied by the others, and keeping them makes Φ_q rank-deficient at every solution.
+  redundant_ = generic_rank(model_, s.q).redundant_rows;
+  std::vector<char> active(model_.ncn(), 1);
+  for (int r : redundant_) active[r] = 0;
+  dynamics_->kkt().set_active_rows(active);
+  std::vector<CoordinateTarget> rates;
+  for (const auto& [name, init] : scene_.initial)
+    if (init.velocity) {
+      const int j = model_.find_joint(name);
+      if (j < 0 || !has_scalar_coordinate(model_.joints[j].type))
+        throw InputError(init.where, "initial velocity for '" + name + "', which has no single coordinate");
+      rates.push_back({j, *init.velocity});
+    }
+  const double vres = assemble_velocities(model_, s.q, rates, s.v);
+  if (!(vres <= 1e-8 * std::max(1.0, s.v.cwiseAbs().maxCoeff())))
+    throw InputError(scene_.model_where, "the initial joint velocities contradict the constraints (residual " + fmt(vres) + ")");
+  return s;
+}
+
+RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
+                          const std::function<void(double, double)>& progress) {
+  RunResult res;
+  RunStats& st = res.stats;
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = cpu_seconds();
+  const int nq = model_.nq(), nv = model_.ngc();
+  const long factorizations0 = dynamics_->kkt().factorizations();
+
+  IntegratorOptions io;
+  io.rtol = io.atol = scene_.solver.tolerance;
+  io.h0 = scene_.solver.step;
+  if (scene_.solver.max_step > 0) io.h_max = scene_.solver.max_step;
+  auto integrator = make_integrator(scene_.solver.integrator, io);
+  OdeSystem sys;
+  sys.n = nq + nv;
+  sys.rhs = [&](double t, const VecX& y, VecX& ydot) { dynamics_->derivative(t, y, ydot); };
+
+  const bool project = method_ == Method::Mlp || method_ == Method::Lp;
+  ProjectionWorkspace check_ws(model_);
+  auto measure = [&](const VecX& q, const VecX& v) {
+    evaluate_constraints(model_, q, check_ws.constraints, check_ws.phi, &check_ws.J);
+    st.max_position_violation = std::max(st.max_position_violation, check_ws.phi.cwiseAbs().sum());
+    st.max_velocity_violation = std::max(st.max_velocity_violation, (check_ws.J * v).cwiseAbs().sum());
+  };
+
+  double t = 0.0;
+  VecX y(nq + nv);
+  y << state.q, state.v;
+  st.energy_tracked = effects_.conservative();
+  if (st.energy_tracked) st.energy_initial = st.energy_final = energy(state);
+  measure(state.q, state.v);
+
+  const double T = scene_.duration, every = scene_.outputs.every;
+  long next_row = 0;
+  auto emit = [&](double tt, const VecX& yy) {
+    VecX q = yy.head(nq);
+    normalize_quaternions(q, model_.nb());
+    const VecX v = yy.tail(nv);
+    for (OutputSink* s : sinks) s->sample(tt, q, v);
+  };
+  auto fail = [&](const std::string& why) {
+    res.ok = false;
+    res.failure = "t = " + fmt(t, 6) + " s: " + why;
+  };
+
+  try {
+    integrator->accepted(sys, t, y);
+    emit(0.0, y);
+    next_row = 1;
+    double last_progress = 0.0;
+    while (t < T * (1 - 1e-12)) {
+      const double t0 = t;
+      const VecX y0 = y, f0 = integrator->derivative();
+      integrator->step(sys, t, y, T - t);
+      if (T - t < 1e-12 * T) t = T;  // land exactly on the end time
+      if (!y.allFinite()) {
+        fail("the state is not finite (NaN or infinity)");
+        break;
+      }
+      VecX q = y.head(nq), v = y.tail(nv);
+      normalize_quaternions(q, model_.nb());
+      if (project) {
+        const ProjectionResult pp = project_positions(model_, q, dynamics_->kkt(), dynamics_->workspace(), projection_);
+        ++st.position_projections;
+        st.position_iterations += pp.iterations;
+        if (!pp.converged) {
+          fail("position projection (Eq. 17) did not converge in " + std::to_string(pp.iterations) + " iterations: pi = " +
+               fmt(pp.violation) + ", worst " + (pp.worst_row >= 0 ? model_.row_labels[pp.worst_row] : std::string("row")));
+          break;
+        }
+        const ProjectionResult pv = project_velocities(model_, q, v, dynamics_->kkt(), dynamics_->workspace(), projection_);
+        dynamics_->factorized_at(q);
+        st.velocity_iterations += pv.iterations;
+        if (!pv.converged) {
+          fail("velocity projection (Eq. 21) did not converge: pi = " + fmt(pv.violation) + ", worst " +
+               (pv.worst_row >= 0 ? model_.row_labels[pv.worst_row] : std::string("row")));
+          break;
+        }
+        st.max_position_violation = std::max(st.max_position_violation, pp.violation);
+        st.max_velocity_violation = std::max(st.max_velocity_violation, pv.violation);
+      } else {
+        measure(q, v);
+      }
+      y << q, v;
+      integrator->accepted(sys, t, y);
+      if (st.energy_tracked) {
+        state.q = q;
+        state.v = v;
+        st.energy_final = energy(state);
+        st.max_energy_drift = std::max(st.max_energy_drift, std::abs(st.energy_final - st.energy_initial));
+      }
+      // Output rows whose times fall in (t0, t].
+      for (double tr = next_row * every; tr <= t * (1 + 1e-12) && tr <= T * (1 + 1e-12); tr = ++next_row * every)
+        emit(std::min(tr, T), hermite(std::min(tr, t), t0, y0, f0, t, y, integrator->derivative()));
+      if (progress) {
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+        if (wall - last_progress > 0.2) {
+          progress(t, wall);
+          last_progress = wall;
+        }
+      }
+    }
+    // The last row at T when the output clock does not divide the duration.
+    if (res.ok && std::abs((next_row - 1) * every - T) > 1e-9 * T) emit(T, y);
+  } catch (const IntegrationError& e) {
+    fail(std::string("the integrator failed: ") + e.what());
+  }
+  state.t = t;
+  state.q = y.head(nq);
+  normalize_quaternions(state.q, model_.nb());
+  state.v = y.tail(nv);
+  res.t_end = t;
+  const IntegratorStats& is = integrator->stats();
+  st.steps = is.steps;
+  st.rejected_steps = is.rejected;
+  st.rhs_evaluations = is.rhs_evaluations;
+  st.jacobian_evaluations = is.jacobian_evaluations;
+  st.newton_iterations = is.newton_iterations;
+  st.factorizations = dynamics_->kkt().factorizations() - factorizations0;
+  st.projection_iterations = st.position_iterations + st.velocity_iterations;
+  st.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  st.cpu_time_s = cpu_seconds() - cpu0;
+  return res;
+}
+
+}  // namespace loopsim

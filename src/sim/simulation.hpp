@@ -1,0 +1,81 @@
+// The step loop (DESIGN.md §1): integrate → normalize quaternions → project positions (Eq. 17) →
+// project velocities (Eq. 21) → accelerations (Eq. 23) at the projected state, with output rows
+// on their own clock (Hermite interpolation between accepted steps) and every cost and accuracy
+// figure counted.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dynamics/effects.hpp"
+#include "model/model.hpp"
+#include "model/scene.hpp"
+#include "model/state.hpp"
+#include "solver/dynamics.hpp"
+#include "solver/integrator.hpp"
+#include "solver/projection.hpp"
+
+namespace loopsim {
+
+// Receives the state at output times (t = 0, every, 2·every, ..., and the final time).
+class OutputSink {
+ public:
+  virtual ~OutputSink() = default;
+  virtual void sample(double t, const VecX& q, const VecX& v) = 0;
+};
+
+struct RunStats {
+  double wall_time_s = 0.0, cpu_time_s = 0.0;
+  long steps = 0, rejected_steps = 0, rhs_evaluations = 0, factorizations = 0;
+  long jacobian_evaluations = 0, newton_iterations = 0;
+  long position_projections = 0, projection_iterations = 0;  // position + velocity iterations
+  long position_iterations = 0, velocity_iterations = 0;
+  double max_position_violation = 0.0;   // π (Eq. 18) after each step (after projection, if any)
+  double max_velocity_violation = 0.0;   // π (Eq. 22)
+  bool energy_tracked = false;
+  double energy_initial = 0.0, energy_final = 0.0, max_energy_drift = 0.0;  // J
+};
+
+struct RunResult {
+  bool ok = true;
+  std::string failure;                   // one line: time, what failed, the worst constraint
+  double t_end = 0.0;
+  RunStats stats;
+};
+
+enum class Method { Mlp, Lp, Baumgarte, None };
+Method method_from_string(const std::string& s);
+
+class Simulation {
+ public:
+  // Resolves the scene against the model; throws InputError (scene line) for unknown names.
+  Simulation(const Model& model, const Scene& scene);
+
+  // Assembled initial state: the scene's joint positions (forward kinematics), the held
+  // coordinates fixed, positions solved onto the manifold, then velocities from the given rates.
+  // Throws InputError naming the worst constraint when that fails.
+  State initial_state();
+
+  // Runs to scene.duration (or until the simulation fails; the rows written so far stay valid).
+  RunResult run(State& state, const std::vector<OutputSink*>& sinks,
+                const std::function<void(double t, double wall)>& progress = {});
+
+  const Effects& effects() const { return effects_; }
+  // Rows found redundant at the assembled initial pose and switched off in every solve.
+  const std::vector<int>& redundant_rows() const { return redundant_; }
+  const Scene& scene() const { return scene_; }
+  double energy(const State& s) const;
+
+ private:
+  const Model& model_;
+  const Scene& scene_;
+  Effects effects_;
+  Method method_;
+  std::unique_ptr<Dynamics> dynamics_;
+  ProjectionOptions projection_;
+  std::vector<int> redundant_;
+};
+
+}  // namespace loopsim

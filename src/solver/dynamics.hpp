@@ -1,0 +1,48 @@
+// The state derivative of the index-1 form: q̇ from v, and v̇ with the multipliers from Eq. 23,
+//
+//   [ M   Φ_qᵀ ] [ v̇ ]   [ Q(t, q, v) ]
+//   [ Φ_q  0   ] [ λ ] = [ γ(q, v)    ]          (Baumgarte: γ − 2α Φ̇ − β² Φ)
+//
+// and ṙ = v_r, ṗ = ½ p ⊗ (0, ω') for the quaternions (integrated as plain components and
+// normalized after every step, so the integrators keep their order).
+#pragma once
+
+#include "dynamics/effects.hpp"
+#include "solver/kkt.hpp"
+#include "solver/projection.hpp"
+
+namespace loopsim {
+
+struct BaumgarteGains {
+  bool enabled = false;
+  double alpha = 10.0, beta = 10.0;  // 1/s
+};
+
+class Dynamics {
+ public:
+  Dynamics(const Model& model, const Effects& effects, LinearSolverKind linear, BaumgarteGains baumgarte = {});
+
+  // v̇ and λ at (t, q, v) (Eq. 23). Factorizes Φ_q(q) unless q equals the last factorized q.
+  void accelerations(double t, const VecX& q, const VecX& v, VecX& vdot, VecX& lambda);
+  // y = (q, v) stacked: ẏ = (q̇, v̇).
+  void derivative(double t, const VecX& y, VecX& ydot);
+  // Tells the cache that kkt() holds Φ_q(q) factorized (after a velocity projection at q).
+  void factorized_at(const VecX& q) { cached_q_ = q; }
+
+  KktSolver& kkt() { return kkt_; }
+  ProjectionWorkspace& workspace() { return ws_; }
+  const Model& model() const { return model_; }
+  const Effects& effects() const { return effects_; }
+  long evaluations() const { return evaluations_; }
+
+ private:
+  const Model& model_;
+  const Effects& effects_;
+  KktSolver kkt_;
+  ProjectionWorkspace ws_;
+  BaumgarteGains baumgarte_;
+  VecX cached_q_, Q_, gamma_, q_, v_, vdot_, lambda_;
+  long evaluations_ = 0;
+};
+
+}  // namespace loopsim

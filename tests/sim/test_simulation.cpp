@@ -1,0 +1,273 @@
+// The solver held to things nobody here wrote: an independent joint-coordinate integration, the
+// quadratic convergence the paper proves for Eq. 17, conservation of energy, determinism.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <functional>
+
+#include "dynamics/constraints.hpp"
+#include "dynamics/kinematics.hpp"
+#include "sim/simulation.hpp"
+#include "solver/assembly.hpp"
+#include "solver/perturbation.hpp"
+#include "solver/projection.hpp"
+#include "solver/mobility.hpp"
+#include "test_util.hpp"
+
+namespace loopsim {
+namespace {
+
+Model load(const std::string& path) {
+  Diagnostics d;
+  return load_model(path, {}, d);
+}
+
+// Collects every output row.
+struct Recorder : OutputSink {
+  std::vector<double> t;
+  std::vector<VecX> q, v;
+  void sample(double tt, const VecX& qq, const VecX& vv) override {
+    t.push_back(tt);
+    q.push_back(qq);
+    v.push_back(vv);
+  }
+};
+
+Scene scene_for(const std::string& model, double duration) {
+  Scene s;
+  s.file = "test.yaml";
+  s.name = "test";
+  s.model = model;
+  s.duration = duration;
+  s.effects = std::vector<std::string>{"gravity"};
+  s.outputs.every = 0.1;
+  return s;
+}
+
+// Classic RK4 in joint coordinates with a fixed step (independent of loopsim's integrators).
+std::vector<double> rk4(std::function<std::vector<double>(const std::vector<double>&)> f, std::vector<double> y, double T, double h) {
+  const int n = static_cast<int>(std::round(T / h));
+  auto axpy = [](const std::vector<double>& a, double s, const std::vector<double>& b) {
+    std::vector<double> r(a.size());
+    for (size_t i = 0; i < a.size(); ++i) r[i] = a[i] + s * b[i];
+    return r;
+  };
+  for (int k = 0; k < n; ++k) {
+    const auto k1 = f(y), k2 = f(axpy(y, h / 2, k1)), k3 = f(axpy(y, h / 2, k2)), k4 = f(axpy(y, h, k3));
+    for (size_t i = 0; i < y.size(); ++i) y[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+  }
+  return y;
+}
+
+constexpr double kG = 9.81;
+
+TEST(Simulation, PendulumAgreesWithJointCoordinateIntegration) {
+  // θ̈ (m l² + J) = m g l cos θ for rotation θ about +y (the bob at (l cos θ, 0, −l sin θ)).
+  const Model m = load(test::models("examples/pendulum.urdf"));
+  Scene s = scene_for(test::models("examples/pendulum.urdf"), 10.0);
+  s.solver.tolerance = 1e-12;
+  s.solver.projection_tolerance = 1e-13;
+  Simulation sim(m, s);
+  State st = sim.initial_state();
+  Recorder rec;
+  ASSERT_TRUE(sim.run(st, {&rec}).ok);
+  const double ml2 = 1.0 + 1e-3;
+  const auto f = [&](const std::vector<double>& y) { return std::vector<double>{y[1], kG * std::cos(y[0]) / ml2}; };
+  double worst = 0;
+  for (size_t k = 0; k < rec.t.size(); k += 10) {
+    const auto ref = rk4(f, {0.0, 0.0}, rec.t[k], 1e-4);
+    const double theta = joint_coordinate(m, 0, rec.q[k], ref[0]);
+    worst = std::max(worst, std::abs(theta - ref[0]));
+  }
+  // Both solutions are accurate to ~1e-11 (dopri5 at 1e-12, RK4 with h = 1e-4: h⁴ ≈ 1e-16 per
+  // unit time times the growth of errors over ~4 periods); the issue's bound is 1e-9.
+  EXPECT_LT(worst, 1e-9) << worst;
+}
+
+TEST(Simulation, DoublePendulumAgreesWithJointCoordinateIntegration) {
+  const std::string path = test::data("double_pendulum.urdf");
+  const Model m = load(path);
+  Scene s = scene_for(path, 10.0);
+  s.solver.tolerance = 1e-13;
+  s.solver.projection_tolerance = 1e-13;
+  const double th1 = 1.2, th2 = 0.4;  // below horizontal; a moderate, regular swing
+  s.initial["j1"].position = th1;
+  s.initial["j2"].position = th2;
+  Simulation sim(m, s);
+  State st = sim.initial_state();
+  Recorder rec;
+  ASSERT_TRUE(sim.run(st, {&rec}).ok);
+  // Lagrange's equations in absolute angles φ1 = θ1, φ2 = θ1 + θ2 (see the URDF's comment).
+  const double m1 = 2, l1c = 0.6, I1 = 0.05, l1 = 1.0, m2 = 1, l2c = 0.4, I2 = 0.02;
+  const auto f = [&](const std::vector<double>& y) {
+    const double p1 = y[0], p2 = y[1], w1 = y[2], w2 = y[3];
+    const double k = m2 * l1 * l2c, c = std::cos(p1 - p2), sn = std::sin(p1 - p2);
+    const double M11 = m1 * l1c * l1c + I1 + m2 * l1 * l1, M22 = m2 * l2c * l2c + I2, M12 = k * c;
+    const double r1 = -k * sn * w2 * w2 + kG * (m1 * l1c + m2 * l1) * std::cos(p1);
+    const double r2 = k * sn * w1 * w1 + kG * m2 * l2c * std::cos(p2);
+    const double det = M11 * M22 - M12 * M12;
+    return std::vector<double>{w1, w2, (M22 * r1 - M12 * r2) / det, (M11 * r2 - M12 * r1) / det};
+  };
+  double worst = 0;
+  std::vector<double> y{th1, th1 + th2, 0, 0};
+  double t = 0;
+  for (size_t k = 0; k < rec.t.size(); ++k) {
+    y = rk4(f, y, rec.t[k] - t, 1e-4);
+    t = rec.t[k];
+    const double a1 = joint_coordinate(m, 0, rec.q[k], y[0]);
+    const double a2 = joint_coordinate(m, 1, rec.q[k], y[1] - y[0]);
+    worst = std::max({worst, std::abs(a1 - y[0]), std::abs(a2 - (y[1] - y[0]))});
+  }
+  // dopri5 global errors here: 9.4e-9, 1.8e-9 at tolerances 1e-11, 1e-12 (10 s, a few swings);
+  // the reference RK4 (h = 1e-4) is accurate to ~1e-12. The issue asks for 1e-9.
+  EXPECT_LT(worst, 1e-9) << worst;
+}
+
+// One iteration of Eq. 17 from assembled four-bar poses perturbed by ε (all coordinates): the
+// violation after it against the violation before, π₁ = C·π₀^p. The paper's convergence theorem
+// gives p = 2 (Lagrange–Newton is Newton's method on ∇L = 0). Later iterations from a large
+// perturbation converge more slowly than that: Eq. 17 uses W = M for the Hessian of the
+// Lagrangian, dropping Σλᵢ∇²Φᵢ, a relative error of order |λ| ∝ |x⁰ − x*| that vanishes for the
+// small corrections after an integration step.
+double one_step_order(ProjectionMethod method, int iteration) {
+  const Model m = load(test::models("examples/four_bar.urdf"));
+  std::vector<double> before, after;
+  for (double eps : {1e-2, 3e-3, 1e-3, 3e-4, 1e-4}) {
+    VecX q = forward_kinematics(m, {{"crank_pivot", 0.7}});
+    assemble_positions(m, q);
+    KktSolver kkt(m, LinearSolverKind::Augmented);
+    std::vector<char> active(m.ncn(), 1);
+    for (int r : generic_rank(m, q).redundant_rows) active[r] = 0;  // as the simulator does
+    kkt.set_active_rows(active);
+    Perturbation(42).apply(q, m.nb(), eps, eps);
+    ProjectionWorkspace ws(m);
+    ProjectionOptions o;
+    o.method = method;
+    o.tolerance = 0.0;
+    o.max_iterations = iteration + 1;
+    o.record_history = true;
+    const ProjectionResult r = project_positions(m, q, kkt, ws, o);
+    if (r.history[iteration + 1] < 1e-12) continue;  // rounding level: no information about the order
+    before.push_back(std::log(r.history[iteration]));
+    after.push_back(std::log(r.history[iteration + 1]));
+  }
+  EXPECT_GE(before.size(), 3u);
+  // Least-squares slope of log π₁ against log π₀.
+  const double n = static_cast<double>(before.size());
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (size_t k = 0; k < before.size(); ++k) {
+    sx += before[k];
+    sy += after[k];
+    sxx += before[k] * before[k];
+    sxy += before[k] * after[k];
+  }
+  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
+TEST(Projection, PositionIterationConvergesQuadraticallyForMlpAndLp) {
+  // ±0.1: the fit spans three decades of π₀; a linear (p = 1) or superlinear-but-not-quadratic
+  // iteration would be far outside.
+  EXPECT_NEAR(one_step_order(ProjectionMethod::Mlp, 0), 2.0, 0.1);
+  EXPECT_NEAR(one_step_order(ProjectionMethod::Lp, 0), 2.0, 0.1);
+}
+
+TEST(Simulation, ProjectionHoldsAfterEveryStepAndEnergyStaysBounded) {
+  // The four-bar under gravity over 100 s at integrator tolerance 1e-6. mlp and lp keep π ≤ the
+  // projection tolerance after every step, and the energy error is the integrator's own: measured
+  // 8.7e-4 J at 10 s and 7.4e-3 J at 100 s (linear growth, dopri5 is not symplectic), so the bound
+  // is 1e-3 of the initial kinetic energy (11.8 J), a factor 1.6 above the measurement. Unprojected
+  // index-1 integration (none) with the same steps leaves the manifold (π = 0.23 at 100 s) and
+  // drifts ~100× more in energy (0.71 J).
+  const std::string path = test::models("examples/four_bar.urdf");
+  const Model m = load(path);
+  double drift_mlp = 0, T0 = 0;
+  for (const char* method : {"mlp", "lp", "none"}) {
+    Scene s = scene_for(path, 100.0);
+    s.gravity = Vec3(0, -9.81, 0);
+    s.initial["crank_pivot"].velocity = 2.0;
+    s.solver.method = method;
+    s.solver.tolerance = 1e-6;
+    s.solver.projection_tolerance = 1e-10;
+    s.outputs.every = 1.0;
+    Simulation sim(m, s);
+    State st = sim.initial_state();
+    T0 = kinetic_energy(m, st.v);
+    const RunResult r = sim.run(st, {});
+    ASSERT_TRUE(r.ok) << method << ": " << r.failure;
+    ASSERT_TRUE(r.stats.energy_tracked);
+    if (std::string(method) != "none") {
+      EXPECT_LE(r.stats.max_position_violation, 1e-10) << method;
+      EXPECT_LE(r.stats.max_velocity_violation, 1e-10) << method;
+      EXPECT_LT(r.stats.max_energy_drift, 1e-3 * T0) << method;
+      drift_mlp = r.stats.max_energy_drift;
+    } else {
+      EXPECT_GT(r.stats.max_position_violation, 1e-2) << "index-1 integration leaves the manifold";
+      EXPECT_GT(r.stats.max_energy_drift, 10 * drift_mlp);
+    }
+  }
+}
+
+TEST(Simulation, EveryMethodAndIntegratorRunsTheExamples) {
+  for (const char* model : {"examples/four_bar.urdf", "examples/spatial_slider_crank.urdf"}) {
+    const Model m = load(test::models(model));
+    for (const char* method : {"mlp", "lp", "baumgarte", "none"})
+      for (const char* integrator : {"rk4", "dopri5", "abm", "implicit"}) {
+        SCOPED_TRACE(std::string(model) + " " + method + " " + integrator);
+        Scene s = scene_for(test::models(model), 0.5);
+        s.initial[std::string(model).find("four") != std::string::npos ? "crank_pivot" : "crank_pivot"].velocity = 2.0;
+        s.solver.method = method;
+        s.solver.integrator = integrator;
+        s.solver.tolerance = 1e-7;
+        s.solver.step = 1e-3;
+        Simulation sim(m, s);
+        State st = sim.initial_state();
+        const RunResult r = sim.run(st, {});
+        ASSERT_TRUE(r.ok) << r.failure;
+        EXPECT_DOUBLE_EQ(r.t_end, 0.5);
+        // Projected methods hold the tolerance; the others stay near the manifold over 0.5 s.
+        EXPECT_LT(r.stats.max_position_violation, std::string(method) == "mlp" || std::string(method) == "lp" ? 1e-10 : 1e-3);
+      }
+  }
+}
+
+TEST(Simulation, RunsAreBitwiseIdentical) {
+  const std::string path = test::models("examples/spatial_slider_crank.urdf");
+  const Model m = load(path);
+  Scene s = scene_for(path, 1.0);
+  s.loads.push_back({"crank_pivot", 0.02, {}, {}});
+  Recorder a, b;
+  for (Recorder* rec : {&a, &b}) {
+    Simulation sim(m, s);
+    State st = sim.initial_state();
+    ASSERT_TRUE(sim.run(st, {rec}).ok);
+  }
+  ASSERT_EQ(a.q.size(), b.q.size());
+  for (size_t k = 0; k < a.q.size(); ++k) {
+    EXPECT_EQ(std::memcmp(a.q[k].data(), b.q[k].data(), sizeof(double) * a.q[k].size()), 0);
+    EXPECT_EQ(std::memcmp(a.v[k].data(), b.v[k].data(), sizeof(double) * a.v[k].size()), 0);
+  }
+}
+
+TEST(Simulation, AssemblyHoldsNamedCoordinates) {
+  const std::string path = test::models("examples/four_bar.urdf");
+  const Model m = load(path);
+  Scene s = scene_for(path, 0.1);
+  s.initial["crank_pivot"].position = 0.5;
+  s.initial["crank_pivot"].velocity = -1.0;
+  s.hold = {"crank_pivot"};
+  Simulation sim(m, s);
+  const State st = sim.initial_state();
+  const int crank = m.find_joint("crank_pivot");
+  EXPECT_NEAR(joint_coordinate(m, crank, st.q, 0.5), 0.5, 1e-12);
+  EXPECT_NEAR(joint_coordinate_rates(m, crank, st.q, st.v, 0.5).rate, -1.0, 1e-10);
+  ConstraintWorkspace ws(m);
+  VecX phi;
+  RowSparse J = make_constraint_jacobian(m);
+  evaluate_constraints(m, st.q, ws, phi, &J);
+  EXPECT_LT(phi.cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((J * st.v).cwiseAbs().maxCoeff(), 1e-10);
+}
+
+}  // namespace
+}  // namespace loopsim
