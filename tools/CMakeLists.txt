@@ -6,3 +6,11 @@ add_executable(loopsim
 target_link_libraries(loopsim PRIVATE loopsim::core CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(loopsim PRIVATE LOOPSIM_VERSION="${PROJECT_VERSION}")
 set_target_properties(loopsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# Benchmarks (Google Benchmark): tools/bench runs them and prints the README's table.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(loopsim_bench bench/bench_solver.cpp)
+  target_link_libraries(loopsim_bench PRIVATE loopsim::core benchmark::benchmark)
+  set_target_properties(loopsim_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+endif()

@@ -109,10 +109,7 @@ State Simulation::initial_state() {
   }
   // Permanently redundant rows (planar loops written in 3D, Bricard's linkage) are switched off:
   // they are implied by the others, and keeping them makes Φ_q rank-deficient at every solution.
-  redundant_ = generic_rank(model_, s.q).redundant_rows;
-  std::vector<char> active(model_.ncn(), 1);
-  for (int r : redundant_) active[r] = 0;
-  dynamics_->kkt().set_active_rows(active);
+  set_redundant_rows(generic_rank(model_, s.q).redundant_rows);
   std::vector<CoordinateTarget> rates;
   for (const auto& [name, init] : scene_.initial)
     if (init.velocity) {
@@ -125,6 +122,13 @@ State Simulation::initial_state() {
   if (!(vres <= 1e-8 * std::max(1.0, s.v.cwiseAbs().maxCoeff())))
     throw InputError(scene_.model_where, "the initial joint velocities contradict the constraints (residual " + fmt(vres) + ")");
   return s;
+}
+
+void Simulation::set_redundant_rows(const std::vector<int>& rows) {
+  redundant_ = rows;
+  std::vector<char> active(model_.ncn(), 1);
+  for (int r : redundant_) active[r] = 0;
+  dynamics_->kkt().set_active_rows(active);
 }
 
 RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
@@ -195,7 +199,8 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
         st.position_iterations += pp.iterations;
         if (!pp.converged) {
           fail("position projection (Eq. 17) did not converge in " + std::to_string(pp.iterations) + " iterations: pi = " +
-               fmt(pp.violation) + ", worst " + (pp.worst_row >= 0 ? model_.row_labels[pp.worst_row] : std::string("row")));
+               fmt(pp.violation) + ", worst " + (pp.worst_row >= 0 ? model_.row_labels[pp.worst_row] : std::string("row")) +
+               (pp.stagnated ? "; pi stopped decreasing: projection_tolerance is below the rounding floor of this model, raise it" : ""));
           break;
         }
         const ProjectionResult pv = project_velocities(model_, q, v, dynamics_->kkt(), dynamics_->workspace(), projection_);
@@ -203,7 +208,8 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
         st.velocity_iterations += pv.iterations;
         if (!pv.converged) {
           fail("velocity projection (Eq. 21) did not converge: pi = " + fmt(pv.violation) + ", worst " +
-               (pv.worst_row >= 0 ? model_.row_labels[pv.worst_row] : std::string("row")));
+               (pv.worst_row >= 0 ? model_.row_labels[pv.worst_row] : std::string("row")) +
+               (pv.stagnated ? "; pi stopped decreasing: projection_tolerance is below the rounding floor of this model, raise it" : ""));
           break;
         }
         st.max_position_violation = std::max(st.max_position_violation, pp.violation);

@@ -65,6 +65,9 @@ class Simulation {
   const Effects& effects() const { return effects_; }
   // Rows found redundant at the assembled initial pose and switched off in every solve.
   const std::vector<int>& redundant_rows() const { return redundant_; }
+  // Sets them directly, for callers that build a consistent state themselves (benchmarks of models
+  // too large for the dense rank analysis of initial_state()).
+  void set_redundant_rows(const std::vector<int>& rows);
   const Scene& scene() const { return scene_; }
   double energy(const State& s) const;
 

@@ -14,7 +14,6 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 
@@ -33,21 +32,27 @@ double scaled_rms(const VecX& e, const VecX& y0, const VecX& y1, double atol, do
   return std::sqrt((e.array() / w).square().mean());
 }
 
-// " at t = …, h = …" for error messages (full precision for t, which locates the failure).
-std::string at(double t, double h) {
-  char buf[80];
-  std::snprintf(buf, sizeof buf, " at t = %.17g, h = %.3g", t, h);
+// " at t = …[, h = …]" for error messages (full precision for t, which locates the failure).
+std::string at(double t) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, " at t = %.17g", t);
   return buf;
+}
+std::string at(double t, double h) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, ", h = %.3g", h);
+  return at(t) + buf;
 }
 
 // The step to propose after accepting a step h with error norm err, for an error estimate that is
 // O(h^(q+1)). `proposal` is the step the controller had asked for. When the driver clipped it
-// (h < proposal, e.g. to hit an output time), the clipped step's error still predicts the ideal
-// step, but it may only lower the proposal, never raise it.
+// (h < proposal, e.g. to land on an output time), the clipped step's error may lower the proposal
+// but never raise it, and only when the step was at least half the proposal: the error of a much
+// shorter step is mostly rounding noise, and scaled up it would collapse the proposal.
 double next_step(double h, double proposal, double err, int q, double fac_max, bool after_rejection) {
-  const double ideal = err > 0.0 ? h * kSafety * std::pow(err, -1.0 / (q + 1)) : HUGE_VAL;
-  if (h < proposal) return std::min(proposal, std::max(kFacMin * h, ideal));
-  return std::clamp(ideal, kFacMin * h, (after_rejection ? 1.0 : fac_max) * h);
+  const double fac = err > 0.0 ? kSafety * std::pow(err, -1.0 / (q + 1)) : fac_max;
+  if (h < proposal) return h < 0.5 * proposal ? proposal : std::min(proposal, h * std::max(fac, kFacMin));
+  return h * std::clamp(fac, kFacMin, after_rejection ? 1.0 : fac_max);
 }
 
 // State and checks shared by the four methods.
@@ -67,7 +72,7 @@ class IntegratorBase : public Integrator {
   // The part of accepted() every method shares: f at the new starting point.
   void refresh(const OdeSystem& sys, double t, const VecX& y) {
     if (y.size() != sys.n) throw std::invalid_argument(name() + ": y has the wrong size");
-    if (!evaluate(sys, t, y, f_)) throw IntegrationError(name() + ": f is not finite at the accepted point" + at(t, 0.0));
+    if (!evaluate(sys, t, y, f_)) throw IntegrationError(name() + ": f is not finite at the accepted point" + at(t));
     t_ready_ = t;
     ready_ = true;
   }
@@ -91,7 +96,7 @@ class IntegratorBase : public Integrator {
 };
 
 // ---------------------------------------------------------------------------------------------
-// rk4: the classic fourth-order Runge–Kutta method (Kutta 1901; Hairer–Nørsett–Wanner I,
+// rk4: the classic fourth-order Runge–Kutta method (Kutta 1901; Hairer–Nørsett–Wanner I, §II.1,
 // Table 1.2, left), fixed step min(h0, h_limit). A fixed-step method cannot cure non-finite values
 // by shrinking, so they raise IntegrationError at once.
 class Rk4 final : public IntegratorBase {
@@ -216,7 +221,8 @@ class Dopri5 final : public IntegratorBase {
 //
 // step() pushes (t_0 + h, f(y_pred)) provisionally; accepted() replaces it by f at the driver's
 // (possibly projected) y: the final E of PECE, which keeps the history consistent with y. Calling
-// accepted() at any other time than the end of the last step restarts the method there.
+// accepted() again at the same point replaces it again; calling it at any other time than the end
+// of the last step restarts the method there.
 class Abm final : public IntegratorBase {
  public:
   explicit Abm(const IntegratorOptions& options) : IntegratorBase(options), h_(options.h0) {}
@@ -364,11 +370,12 @@ class Abm final : public IntegratorBase {
 // Fixed step min(h0, h_limit). Each stage Y_i = y + h Σ_{j<i} a_ij K_j + hγ f(t + c_i h, Y_i) is
 // solved by simplified Newton with the iteration matrix I − hγJ, J a forward-difference Jacobian
 // of f (increment √ε·max(|y_j|, 1)). J and the LU factors are kept across steps while Newton
-// contracts well (rate θ ≤ 0.2); a slower step asks for a fresh J at the next step. K_i is
+// contracts well (rate θ ≤ 0.1); a slower step asks for a fresh J at the next step. K_i is
 // recovered as (Y_i − y − h Σ a_ij K_j)/(hγ) without another evaluation, and y_new = Y_3.
-// When Newton fails (10 iterations, divergence, non-finite values) the step is retried with a
-// fresh Jacobian, then with half the step, down to h_min; the step taken is returned to the driver
-// (which projects and calls accepted() before the next one), and later steps double back to h0.
+// When Newton fails (not converged in 10 iterations, diverging, non-finite values) the step is
+// retried with a fresh Jacobian, then with half the step, down to h_min. The step taken is
+// returned to the driver (which projects and calls accepted() before the next one) rather than
+// completed with internal sub-steps; later steps double back to h0.
 class Sdirk3 final : public IntegratorBase {
  public:
   explicit Sdirk3(const IntegratorOptions& options)
@@ -383,6 +390,7 @@ class Sdirk3 final : public IntegratorBase {
   double step(const OdeSystem& sys, double& t, VecX& y, double h_limit) override {
     begin_step(sys, t, y, h_limit);
     double h = std::min(h_, h_limit);
+    bool failed = false;
     for (;;) {
       check_step_size(t, h);
       if (jac_.size() == 0 || (refresh_jacobian_ && !jacobian_here_)) evaluate_jacobian(sys, t, y);
@@ -392,13 +400,15 @@ class Sdirk3 final : public IntegratorBase {
       }
       if (solve_stages(sys, t, y, h)) break;
       ++stats_.rejected;
+      failed = true;
       if (!jacobian_here_) {
         refresh_jacobian_ = true;
       } else {
         h *= 0.5;
       }
     }
-    h_ = std::min(opt_.h0, 2.0 * h);
+    // After a failure the reduced step is kept for the next step; then it doubles back to h0.
+    h_ = failed ? h : std::min(opt_.h0, std::max(h_, 2.0 * h));
     y.swap(stage_);
     t += h;
     ++stats_.steps;
@@ -413,8 +423,11 @@ class Sdirk3 final : public IntegratorBase {
   static constexpr double kC[3] = {kGamma, kTau, 1.0};
   static constexpr double kA[3][2] = {{}, {kTau - kGamma}, {kB1, kB2}};
   static constexpr int kMaxNewton = 10;
-  static constexpr double kNewtonTol = 1e-3;    // on the scaled norm of the Newton update
-  static constexpr double kRefreshTheta = 0.2;  // contraction rate above which J is refreshed
+  static constexpr double kNewtonTol = 1e-3;    // on the scaled norm of Newton's remaining error
+  // Contraction rate above which J is re-evaluated at the next step. A Jacobian costs n
+  // evaluations of f here, so it is treated as costly (Hairer & Wanner's RADAU5 advises 0.1 for
+  // costly Jacobians, 0.001 for cheap ones).
+  static constexpr double kRefreshTheta = 0.1;
   // Newton's relative tolerance is at least 10 ulp (kNewtonTol · kRoundoffRtol = 10 ε): tighter
   // updates are below the rounding noise of the residual and would never be reached.
   static constexpr double kRoundoffRtol = 1e4 * std::numeric_limits<double>::epsilon();
@@ -426,7 +439,7 @@ class Sdirk3 final : public IntegratorBase {
       y_pert_[j] = y[j] + std::sqrt(std::numeric_limits<double>::epsilon()) * std::max(std::abs(y[j]), 1.0);
       const double delta = y_pert_[j] - y[j];  // the increment actually represented
       if (!evaluate(sys, t, y_pert_, f_pert_))
-        throw IntegrationError("implicit: f is not finite while differencing the Jacobian" + at(t, 0.0));
+        throw IntegrationError("implicit: f is not finite while differencing the Jacobian" + at(t));
       jac_.col(j) = (f_pert_ - f_) / delta;
       y_pert_[j] = y[j];
     }
@@ -438,20 +451,23 @@ class Sdirk3 final : public IntegratorBase {
 
   // All three stages at step h from (t, y); false when Newton fails. Leaves y_new in stage_.
   bool solve_stages(const OdeSystem& sys, double t, const VecX& y, double h) {
-    bool slow = false;
+    double theta_max = 0.0;
     for (int i = 0; i < 3; ++i) {
       base_ = y;
       for (int j = 0; j < i; ++j) base_ += (h * kA[i][j]) * k_[j];
       stage_ = base_ + (h * kGamma) * (i == 0 ? f_ : k_[i - 1]);  // predictor: the last slope
-      if (!newton(sys, t + kC[i] * h, y, h, slow)) return false;
+      if (!newton(sys, t + kC[i] * h, y, h, theta_max)) return false;
       if (i < 2) k_[i] = (stage_ - base_) / (h * kGamma);
     }
-    refresh_jacobian_ = slow;
+    refresh_jacobian_ = theta_max > kRefreshTheta;
     return true;
   }
 
-  // Simplified Newton for stage_ = base_ + hγ f(tc, stage_).
-  bool newton(const OdeSystem& sys, double tc, const VecX& y, double h, bool& slow) {
+  // Simplified Newton for stage_ = base_ + hγ f(tc, stage_). Converged when the update, or the
+  // error left after it as estimated from the contraction rate θ (θ/(1 − θ)·‖update‖, Hairer–Wanner
+  // II, §IV.8), is below kNewtonTol in the scaled norm. Fails when diverging (θ ≥ 1), when θ is too
+  // slow to get there within kMaxNewton iterations, or on non-finite values.
+  bool newton(const OdeSystem& sys, double tc, const VecX& y, double h, double& theta_max) {
     double previous = 0.0;
     for (int it = 0; it < kMaxNewton; ++it) {
       ++stats_.newton_iterations;
@@ -460,13 +476,15 @@ class Sdirk3 final : public IntegratorBase {
       if (!update_.allFinite()) return false;
       stage_ += update_;
       const double norm = scaled_rms(update_, y, stage_, opt_.atol, newton_rtol_);
-      if (std::getenv("DBG")) std::fprintf(stderr, "  tc %.5f h %.4g it %d norm %.3e\n", tc, h, it, norm);
+      if (norm <= kNewtonTol) return true;
       if (it > 0) {
         const double theta = norm / previous;
+        theta_max = std::max(theta_max, theta);
         if (theta >= 1.0) return false;
-        slow = slow || theta > kRefreshTheta;
+        const double left = theta / (1.0 - theta) * norm;
+        if (left <= kNewtonTol) return true;
+        if (std::pow(theta, kMaxNewton - 1 - it) * left > kNewtonTol) return false;
       }
-      if (norm <= kNewtonTol) return true;
       previous = norm;
     }
     return false;

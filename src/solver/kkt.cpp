@@ -1,8 +1,75 @@
 #include "solver/kkt.hpp"
 
 #include <algorithm>
+#include <map>
+#include <set>
+#include <limits>
 
 namespace loopsim {
+
+std::vector<int> kkt_elimination_order(const Model& model) {
+  const int nb = model.nb(), m = model.ncn(), n = 6 * nb;
+  // Rows grouped by owner (joint, or coupling), and the bodies each owner touches.
+  std::map<int, std::vector<int>> rows_of_owner;
+  for (int r = 0; r < m; ++r) rows_of_owner[model.row_owner_joint[r]].push_back(r);
+  std::map<int, std::set<int>> bodies_of_owner;
+  std::vector<std::set<int>> owners_of(nb), adj(nb);
+  for (const auto& [owner, rows] : rows_of_owner)
+    for (int r : rows)
+      for (int a = model.row_ptr[r]; a < model.row_ptr[r + 1]; ++a) {
+        bodies_of_owner[owner].insert(model.row_bodies[a]);
+        owners_of[model.row_bodies[a]].insert(owner);
+      }
+  for (const auto& [owner, bodies] : bodies_of_owner)
+    for (int a : bodies)
+      for (int b : bodies)
+        if (a != b) adj[a].insert(b);
+  std::vector<int> perm(n + m, -1);
+  std::vector<char> done(nb, 0);
+  std::set<int> placed;
+  int next = 0;
+  auto place = [&](int owner) {
+    for (int r : rows_of_owner[owner]) perm[n + r] = next++;
+    placed.insert(owner);
+  };
+  for (int step = 0; step < nb; ++step) {
+    // Greedy minimum degree on the body graph (ties: lowest index: deterministic).
+    int b = -1;
+    for (int k = 0; k < nb; ++k)
+      if (!done[k] && (b < 0 || adj[k].size() < adj[b].size())) b = k;
+    done[b] = 1;
+    for (int c = 0; c < 6; ++c) perm[6 * b + c] = next++;
+    // Rows whose bodies are now all eliminated: their pivots come from the bodies' Schur complement.
+    std::vector<int> open;
+    for (int owner : owners_of[b]) {
+      if (placed.count(owner)) continue;
+      bool all = true;
+      for (int k : bodies_of_owner[owner]) all = all && done[k];
+      if (all)
+        place(owner);
+      else
+        open.push_back(owner);
+    }
+    // The body carries one joint towards bodies not yet eliminated (as a tree body carries the
+    // joint to its parent): its ≤ 6 rows are independent on this body alone, so their pivots are
+    // −(J_b M_b⁻¹ J_bᵀ) < 0. Prefer the joint with the most rows.
+    int carry = -1;
+    for (int owner : open)
+      if (rows_of_owner[owner].size() <= 6 && (carry < 0 || rows_of_owner[owner].size() > rows_of_owner[carry].size()))
+        carry = owner;
+    if (carry >= 0) place(carry);
+    // Eliminating the body joins its neighbours (the fill).
+    for (int a : adj[b]) {
+      adj[a].erase(b);
+      for (int c : adj[b])
+        if (a != c) adj[a].insert(c);
+    }
+    adj[b].clear();
+  }
+  for (int r = 0; r < m; ++r)
+    if (perm[n + r] < 0) perm[n + r] = next++;
+  return perm;
+}
 
 KktSolver::KktSolver(const Model& model, LinearSolverKind kind)
     : model_(model), kind_(kind), n_(model.ngc()), m_(model.ncn()) {
@@ -21,15 +88,25 @@ KktSolver::KktSolver(const Model& model, LinearSolverKind kind)
   for (const auto& M : M_) rho_ = std::max(rho_, 1e-12 * M.diagonal().maxCoeff());
 
   std::vector<Eigen::Triplet<double>> t;
+  if (kind_ == LinearSolverKind::Augmented) perm_ = kkt_elimination_order(model);
+  // Entry (i, j) of the augmented matrix, stored in the lower triangle of the permuted matrix.
+  auto at = [&](int i, int j) {
+    const int a = perm_[i], b = perm_[j];
+    return std::pair<int, int>{std::max(a, b), std::min(a, b)};
+  };
   if (kind_ == LinearSolverKind::Augmented) {
+    auto add = [&](int i, int j) {
+      const auto [r, c] = at(i, j);
+      t.emplace_back(r, c, 0.0);
+    };
     for (int b = 0; b < model.nb(); ++b)
       for (int c = 0; c < 6; ++c)
         for (int r = c; r < 6; ++r)
-          if (r == c || (r >= 3 && c >= 3)) t.emplace_back(6 * b + r, 6 * b + c, 0.0);
+          if (r == c || (r >= 3 && c >= 3)) add(6 * b + r, 6 * b + c);
     for (int r = 0; r < m_; ++r) {
       for (int k = model.row_ptr[r]; k < model.row_ptr[r + 1]; ++k)
-        for (int c = 0; c < 6; ++c) t.emplace_back(n_ + r, 6 * model.row_bodies[k] + c, 0.0);
-      t.emplace_back(n_ + r, n_ + r, 0.0);
+        for (int c = 0; c < 6; ++c) add(n_ + r, 6 * model.row_bodies[k] + c);
+      add(n_ + r, n_ + r);
     }
     K_.resize(n_ + m_, n_ + m_);
   } else {
@@ -50,7 +127,10 @@ KktSolver::KktSolver(const Model& model, LinearSolverKind kind)
   }
   K_.setFromTriplets(t.begin(), t.end());  // duplicates summed: the pattern is the union
   K_.makeCompressed();
-  auto index = [&](int r, int c) { return static_cast<int>(&K_.coeffRef(r, c) - K_.valuePtr()); };
+  auto index = [&](int i, int j) {
+    const auto [r, c] = kind_ == LinearSolverKind::Augmented ? at(i, j) : std::pair<int, int>{i, j};
+    return static_cast<int>(&K_.coeffRef(r, c) - K_.valuePtr());
+  };
   if (kind_ == LinearSolverKind::Augmented) {
     for (int r = 0; r < m_; ++r)
       for (int k = model.row_ptr[r]; k < model.row_ptr[r + 1]; ++k)
@@ -72,7 +152,10 @@ KktSolver::KktSolver(const Model& model, LinearSolverKind kind)
     for (int k = model.row_ptr[r]; k < model.row_ptr[r + 1]; ++k)
       for (int c = 0; c < 6; ++c) k_row_.push_back(r);
   active_.assign(m_, 1);
-  ldlt_.analyzePattern(K_);
+  if (kind_ == LinearSolverKind::Augmented)
+    ldlt_kkt_.analyzePattern(K_);
+  else
+    ldlt_schur_.analyzePattern(K_);
   rhs_.resize(K_.rows());
   sol_.resize(K_.rows());
 }
@@ -94,7 +177,7 @@ bool KktSolver::factorize(const RowSparse& J) {
     }
     s = std::max(s, d);
   }
-  delta_ = 1e-10 * std::max(s, 1e-300);
+  delta_ = 1e-13 * std::max(s, 1e-300);
   double* kv = K_.valuePtr();
   if (kind_ == LinearSolverKind::Augmented) {
     for (size_t k = 0; k < j_to_k_.size(); ++k) kv[j_to_k_[k]] = active_[k_row_[k]] ? jv[k] : 0.0;
@@ -110,8 +193,12 @@ bool KktSolver::factorize(const RowSparse& J) {
     }
     for (int r = 0; r < m_; ++r) kv[dual_diag_[r]] += active_[r] ? delta_ : 1.0;
   }
-  ldlt_.factorize(K_);
-  return ldlt_.info() == Eigen::Success;
+  if (kind_ == LinearSolverKind::Augmented) {
+    ldlt_kkt_.factorize(K_);
+    return ldlt_kkt_.info() == Eigen::Success;
+  }
+  ldlt_schur_.factorize(K_);
+  return ldlt_schur_.info() == Eigen::Success;
 }
 
 void KktSolver::multiply_unregularized(const VecX& x, const VecX& y, VecX& top, VecX& bottom) const {
@@ -125,11 +212,13 @@ void KktSolver::multiply_unregularized(const VecX& x, const VecX& y, VecX& top, 
 
 void KktSolver::solve_regularized(const VecX& a, const VecX& b, VecX& x, VecX& y) {
   if (kind_ == LinearSolverKind::Augmented) {
-    rhs_.head(n_) = a;
-    rhs_.tail(m_) = b;
-    sol_ = ldlt_.solve(rhs_);
-    x = sol_.head(n_);
-    y = sol_.tail(m_);
+    for (int i = 0; i < n_; ++i) rhs_(perm_[i]) = a(i);
+    for (int r = 0; r < m_; ++r) rhs_(perm_[n_ + r]) = b(r);
+    sol_ = ldlt_kkt_.solve(rhs_);
+    x.resize(n_);
+    y.resize(m_);
+    for (int i = 0; i < n_; ++i) x(i) = sol_(perm_[i]);
+    for (int r = 0; r < m_; ++r) y(r) = sol_(perm_[n_ + r]);
     return;
   }
   // Schur: S y = Φ_q M⁻¹ a − b, x = M⁻¹ (a − Φ_qᵀ y).
@@ -138,7 +227,7 @@ void KktSolver::solve_regularized(const VecX& a, const VecX& b, VecX& x, VecX& y
   rhs_ = *J_ * Ma - b;
   for (int r = 0; r < m_; ++r)
     if (!active_[r]) rhs_(r) = 0.0;
-  y = ldlt_.solve(rhs_);
+  y = ldlt_schur_.solve(rhs_);
   const VecX r = a - J_->transpose() * y;
   x.resize(n_);
   for (int k = 0; k < model_.nb(); ++k) x.segment<6>(6 * k) = Minv_[k] * r.segment<6>(6 * k);
@@ -155,12 +244,23 @@ void KktSolver::solve(const VecX& a, const VecX& b, VecX& x, VecX& y) {
   for (int r = 0; r < m_; ++r)
     if (!active_[r]) b_masked_(r) = 0.0;
   solve_regularized(a, b_masked_, x, y);
-  // One step of iterative refinement against the unregularized system.
+  // Iterative refinement against the unregularized system. Each step shrinks the O(δ) bias by
+  // about δ/σ_min(Φ_q M⁻¹ Φ_qᵀ), which is small for a compact mechanism (one step suffices) but
+  // not for long chains (σ_min falls like 1/N²); stop when the residual no longer halves.
   VecX top, bottom, dx, dy;
-  multiply_unregularized(x, y, top, bottom);
-  solve_regularized(a - top, b_masked_ - bottom, dx, dy);
-  x += dx;
-  y += dy;
+  double previous = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 10; ++k) {
+    multiply_unregularized(x, y, top, bottom);
+    top = a - top;
+    bottom = b_masked_ - bottom;
+    const double r = std::max(top.cwiseAbs().maxCoeff(), bottom.size() ? bottom.cwiseAbs().maxCoeff() : 0.0);
+    if (!(r < 0.5 * previous) || r == 0.0) break;
+    previous = r;
+    solve_regularized(top, bottom, dx, dy);
+    x += dx;
+    y += dy;
+    ++refinements_;
+  }
 }
 
 }  // namespace loopsim

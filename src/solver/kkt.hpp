@@ -8,9 +8,12 @@
 //        [ M + ρI   Φ_qᵀ ]
 //        [ Φ_q     −δI   ]
 //    and factored LDLᵀ without pivoting (stable for quasi-definite matrices, Vanderbei 1995) in an
-//    approximate-minimum-degree order computed once per model (analyzePattern): AMD eliminates
-//    each body with its joints locally and leaves the most connected body (a chassis) for last,
-//    so the work follows the number of joints.
+//    elimination order computed once per model: bodies by greedy minimum degree on the graph of
+//    bodies that share a row (so the most connected body, a chassis, goes last); after each body's
+//    six coordinates come the rows whose bodies are then all eliminated, and the rows of one joint
+//    that links it to bodies still to come (as a tree body carries the joint to its parent). Every
+//    pivot of a body is positive (M), every pivot of a row negative (a Schur complement), so δ only
+//    guards rank-deficient instants, and the work follows the number of joints.
 //  * Schur: S = Φ_q M⁻¹ Φ_qᵀ + δI (pattern: rows sharing a body, fixed per model), LDLᵀ, then
 //    x = M⁻¹(a − Φ_qᵀ y). Simple, but all rows of the joints on one body couple densely in S.
 // The regularization keeps redundant rows (rank-deficient Φ_q) from breaking the factorization:
@@ -19,9 +22,10 @@
 // be switched off (set_active_rows): their multipliers are zero and their right-hand sides ignored,
 // which keeps Φ_q of full rank at regular poses — and Newton's iteration quadratic (at a solution
 // where Φ_q is rank-deficient it converges only linearly).
-// δ = 1e-10 × (largest diagonal of Φ_q M⁻¹ Φ_qᵀ) and ρ = 1e-12 × (largest diagonal of M); one
-// step of iterative refinement against the unregularized matrix removes their O(δ) bias where the
-// system is nonsingular.
+// δ = 1e-10 × (largest diagonal of Φ_q M⁻¹ Φ_qᵀ) and ρ = 1e-12 × (largest diagonal of M);
+// iterative refinement against the unregularized matrix removes their O(δ) bias where the system
+// is nonsingular (that matters for Eqs. 17/21: their iterations re-solve for the full multipliers,
+// so a bias in the solve would be a bias in the projected state).
 #pragma once
 
 #include <Eigen/SparseCholesky>
@@ -33,6 +37,10 @@
 namespace loopsim {
 
 enum class LinearSolverKind { Augmented, Schur };
+
+// The augmented system's elimination order (described above): perm[i] is the position of unknown
+// i (body coordinates 0..6nb-1, then rows) in the factored matrix.
+std::vector<int> kkt_elimination_order(const Model& model);
 
 class KktSolver {
  public:
@@ -46,6 +54,7 @@ class KktSolver {
   // Solves for the last factorized Φ_q; a is 6nb, b is ncn.
   void solve(const VecX& a, const VecX& b, VecX& x, VecX& y);
   long factorizations() const { return factorizations_; }
+  long refinements() const { return refinements_; }
   LinearSolverKind kind() const { return kind_; }
 
  private:
@@ -64,9 +73,12 @@ class KktSolver {
     int body, row_a, slot_a, row_b, slot_b, k;
   };
   std::vector<SchurPair> schur_pairs_;
-  Eigen::SimplicialLDLT<ColSparse, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_;
+  std::vector<int> perm_;                          // augmented: position of each unknown in K
+  Eigen::SimplicialLDLT<ColSparse, Eigen::Lower, Eigen::NaturalOrdering<int>> ldlt_kkt_;
+  Eigen::SimplicialLDLT<ColSparse, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_schur_;
   double delta_ = 0.0, rho_ = 0.0;
   long factorizations_ = 0;
+  long refinements_ = 0;
   VecX rhs_, sol_, res_, b_masked_;
   std::vector<char> active_;
   std::vector<int> k_row_;                         // augmented: row of each Φ_q value

@@ -4,6 +4,15 @@ namespace loopsim {
 
 namespace {
 
+// Three iterations in a row without halving π.
+bool stalled(const std::vector<double>& recent) {
+  const size_t n = recent.size();
+  if (n < 4) return false;
+  for (size_t k = n - 3; k < n; ++k)
+    if (recent[k] < 0.5 * recent[k - 1]) return false;
+  return true;
+}
+
 double violation(const VecX& r, int* worst) {
   if (r.size() == 0) {
     *worst = -1;
@@ -51,6 +60,7 @@ ProjectionResult project_positions(const Model& model, VecX& q, KktSolver& kkt, 
   const VecX q0 = q;
   VecX lambda = VecX::Zero(model.ncn());
   VecX top, dx, y;
+  std::vector<double> recent;
   for (;;) {
     evaluate_constraints(model, q, ws.constraints, ws.phi, &ws.J);
     mask(ws.phi, kkt.active_rows());
@@ -60,6 +70,8 @@ ProjectionResult project_positions(const Model& model, VecX& q, KktSolver& kkt, 
       res.converged = true;
       return res;
     }
+    recent.push_back(res.violation);
+    if ((res.stagnated = stalled(recent))) return res;
     if (res.iterations >= options.max_iterations || !std::isfinite(res.violation)) return res;
     kkt.factorize(ws.J);
     multiply_M(model, position_difference(q, q0), top);
@@ -79,6 +91,7 @@ ProjectionResult project_velocities(const Model& model, const VecX& q, VecX& v, 
   const VecX v0 = v;
   VecX lambda = VecX::Zero(model.ncn());
   VecX top, dv, y, phidot;
+  std::vector<double> recent;
   for (;;) {
     phidot.noalias() = ws.J * v;
     mask(phidot, kkt.active_rows());
@@ -88,6 +101,8 @@ ProjectionResult project_velocities(const Model& model, const VecX& q, VecX& v, 
       res.converged = true;
       return res;
     }
+    recent.push_back(res.violation);
+    if ((res.stagnated = stalled(recent))) return res;
     if (res.iterations >= options.max_iterations || !std::isfinite(res.violation)) return res;
     multiply_M(model, v - v0, top);
     if (options.method == ProjectionMethod::Lp) top.noalias() += ws.J.transpose() * lambda;  // Eq. 21-a

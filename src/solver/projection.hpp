@@ -13,7 +13,9 @@
 // r − r⁰ and log(p⁰⁻¹ ⊗ p).
 //
 // The iteration stops when the violation π = Σ|Φ_i| (Eq. 18) is below the tolerance, or fails
-// after max_iterations. Velocities (Eqs. 21, 21-a) are the same problem with Φ̇ = Φ_q ẋ, linear in
+// after max_iterations, or when π has stopped decreasing for three iterations (stagnated: then the
+// tolerance asks for more than double precision gives on this model — π is a sum over ncn rows and
+// its floor grows with ncn and with the condition of Φ_q M⁻¹ Φ_qᵀ). Velocities (Eqs. 21, 21-a) are the same problem with Φ̇ = Φ_q ẋ, linear in
 // ẋ: one iteration solves it up to rounding and a second confirms π (Eq. 22) ≤ tolerance.
 #pragma once
 
@@ -39,6 +41,8 @@ struct ProjectionResult {
   int iterations = 0;          // linear solves
   double violation = 0.0;      // π at the end
   int worst_row = -1;
+  bool stagnated = false;      // π stopped decreasing above the tolerance: the tolerance is below
+                               // what rounding allows for this model (ill-conditioned Φ_q M⁻¹ Φ_qᵀ)
   std::vector<double> history;
 };
 
