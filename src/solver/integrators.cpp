@@ -45,13 +45,13 @@ std::string at(double t, double h) {
 }
 
 // The step to propose after accepting a step h with error norm err, for an error estimate that is
-// O(h^(q+1)). `proposal` is the step the controller had asked for. When the driver clipped it
-// (h < proposal, e.g. to land on an output time), the clipped step's error may lower the proposal
-// but never raise it, and only when the step was at least half the proposal: the error of a much
-// shorter step is mostly rounding noise, and scaled up it would collapse the proposal.
+// O(h^(q+1)). `proposal` is the step the controller had asked for. A step the driver clipped
+// (h < proposal, e.g. to land on an output time) leaves the proposal as it was: a shorter step's
+// error says little about the proposal's (for a sliver it is rounding noise, which scaled up would
+// collapse the proposal), and a proposal that turns out too long is corrected by a rejection.
 double next_step(double h, double proposal, double err, int q, double fac_max, bool after_rejection) {
+  if (h < proposal) return proposal;
   const double fac = err > 0.0 ? kSafety * std::pow(err, -1.0 / (q + 1)) : fac_max;
-  if (h < proposal) return h < 0.5 * proposal ? proposal : std::min(proposal, h * std::max(fac, kFacMin));
   return h * std::clamp(fac, kFacMin, after_rejection ? 1.0 : fac_max);
 }
 
@@ -232,7 +232,7 @@ class Abm final : public IntegratorBase {
     refresh(sys, t, y);
     // The end of the last step, up to rounding of t by the driver (snapping to an output time).
     const bool continues = count_ > 0 && std::abs(t - hist_[0].t) <= kSameTime * last_step_;
-    hist_[0] = {t, f_};
+    if (!continues) hist_[0] = {t, f_};
     if (!continues) {
       count_ = 1;
       h_ = opt_.h0;

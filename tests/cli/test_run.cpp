@@ -1,0 +1,107 @@
+// `loopsim run` end to end: the files it writes, summary.json's keys, --set, and the exit codes.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <sys/wait.h>
+
+#include "test_util.hpp"
+
+namespace loopsim {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int status = -1;
+  std::string out, err;
+};
+
+CliRun run_cli(const std::string& args) {
+  const auto err_path = fs::temp_directory_path() / ("loopsim_run_" + std::to_string(::getpid()) + ".err");
+  const std::string cmd = std::string(LOOPSIM_EXE) + " " + args + " 2>" + err_path.string();
+  CliRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int st = ::pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  std::ifstream e(err_path);
+  r.err.assign(std::istreambuf_iterator<char>(e), {});
+  fs::remove(err_path);
+  return r;
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("loopsim_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+TEST(Run, WritesTheOutputsTheSceneAsksFor) {
+  const fs::path dir = fresh_dir("pendulum");
+  const CliRun r = run_cli("run " + test::models("examples/pendulum.yaml") + " --out " + dir.string() + " --set duration=1");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("cost:"), std::string::npos);
+  EXPECT_NE(r.out.find("accuracy:"), std::string::npos);
+  const auto j = nlohmann::json::parse(read(dir / "summary.json"));
+  for (const char* key : {"status", "t_end", "wall_time_s", "cpu_time_s", "steps", "rejected_steps", "rhs_evaluations",
+                          "factorizations", "projection_iterations", "max_position_violation", "max_velocity_violation",
+                          "energy_initial", "energy_final", "ngc", "ncn", "dof"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_DOUBLE_EQ(j["t_end"].get<double>(), 1.0);
+  EXPECT_EQ(j["dof"], 1);
+  const std::string bodies = read(dir / "bodies.csv");
+  EXPECT_EQ(bodies.substr(0, bodies.find('\n')), "t,ground.x,ground.y,ground.z,ground.qw,ground.qx,ground.qy,ground.qz,arm.x,arm.y,arm.z,arm.qw,arm.qx,arm.qy,arm.qz");
+  // Rows at t = 0, 0.01, ..., 1: 101 rows and the header.
+  EXPECT_EQ(std::count(bodies.begin(), bodies.end(), '\n'), 102);
+  const std::string joints = read(dir / "joints.csv");
+  EXPECT_EQ(joints.substr(0, joints.find('\n')), "t,pivot.q,pivot.qd");
+  const std::string points = read(dir / "points.csv");
+  EXPECT_EQ(points.substr(0, points.find('\n')), "t,bob.x,bob.y,bob.z,bob.vx,bob.vy,bob.vz");
+  EXPECT_TRUE(fs::exists(dir / "scene.yaml"));
+  fs::remove_all(dir);
+}
+
+TEST(Run, BadSceneIsExitTwoWithTheKeysLine) {
+  const fs::path dir = fresh_dir("bad");
+  fs::create_directories(dir);
+  std::ofstream(dir / "bad.yaml") << "model: " << test::models("examples/pendulum.urdf") << "\nduration: 1\nsolver:\n  tolerence: 1e-6\n";
+  const CliRun r = run_cli("run " + (dir / "bad.yaml").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("bad.yaml:4: error: unknown key 'solver.tolerence'"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+TEST(Run, FailedSimulationIsExitOneAndKeepsValidRows) {
+  // A projection tolerance far below rounding: the position projection stagnates on the first
+  // steps, the run stops with the worst constraint named, and the rows written stay whole.
+  const fs::path dir = fresh_dir("fail");
+  const CliRun r = run_cli("run " + test::models("examples/four_bar.yaml") + " --out " + dir.string() +
+                           " --set solver.projection_tolerance=1e-30 --quiet");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("error: the simulation failed at t = "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("row '"), std::string::npos) << r.err;
+  const auto j = nlohmann::json::parse(read(dir / "summary.json"));
+  EXPECT_EQ(j["status"], "failed");
+  const std::string bodies = read(dir / "bodies.csv");
+  ASSERT_FALSE(bodies.empty());
+  EXPECT_EQ(bodies.back(), '\n');
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace loopsim
