@@ -83,8 +83,11 @@ class IntegratorBase : public Integrator {
     if (!(h_limit > 0.0)) throw std::invalid_argument(name() + ": h_limit must be positive");
     ready_ = false;
   }
-  void check_step_size(double t, double h) const {
-    if (h < opt_.h_min || t + h == t) throw IntegrationError(name() + ": step size below h_min" + at(t, h));
+  // A step below h_min is a failure when the method shrank it there; a shorter h_limit from the
+  // driver (the sliver before an output time) is honoured, as long as it still advances t.
+  void check_step_size(double t, double h, double h_requested) const {
+    if (t + h == t || (h < opt_.h_min && h < h_requested))
+      throw IntegrationError(name() + ": step size below h_min" + at(t, h));
   }
 
   IntegratorOptions opt_;
@@ -108,7 +111,7 @@ class Rk4 final : public IntegratorBase {
   double step(const OdeSystem& sys, double& t, VecX& y, double h_limit) override {
     begin_step(sys, t, y, h_limit);
     const double h = std::min(opt_.h0, h_limit);
-    check_step_size(t, h);
+    check_step_size(t, h, h);
     const VecX& k1 = f_;
     bool ok = evaluate(sys, t + 0.5 * h, y + (0.5 * h) * k1, k2_);
     ok = ok && evaluate(sys, t + 0.5 * h, y + (0.5 * h) * k2_, k3_);
@@ -157,7 +160,7 @@ class Dopri5 final : public IntegratorBase {
     bool rejected = false;
     for (;;) {
       const double h = std::min(h_, h_cap);
-      check_step_size(t, h);
+      check_step_size(t, h, h_cap);
       k_[0] = f_;
       bool ok = true;
       for (int i = 1; i < 7 && ok; ++i) {
@@ -216,8 +219,7 @@ class Dopri5 final : public IntegratorBase {
 //
 // After a start or restart the history holds one value, so the method ramps from order 1 to 4 as
 // steps are accepted. A rejection keeps the history and recomputes the weights for the smaller
-// step; after three rejections in a row the history no longer describes the solution and the
-// method restarts at order 1, as DE does. The step may grow by at most 2× per step.
+// step. The step may grow by at most 2× per step.
 //
 // step() pushes (t_0 + h, f(y_pred)) provisionally; accepted() replaces it by f at the driver's
 // (possibly projected) y: the final E of PECE, which keeps the history consistent with y. Calling
@@ -231,23 +233,23 @@ class Abm final : public IntegratorBase {
   void accepted(const OdeSystem& sys, double t, const VecX& y) override {
     refresh(sys, t, y);
     // The end of the last step, up to rounding of t by the driver (snapping to an output time).
-    const bool continues = count_ > 0 && std::abs(t - hist_[0].t) <= kSameTime * last_step_;
-    if (!continues) hist_[0] = {t, f_};
+    const double spacing = count_ >= 2 ? hist_[0].t - hist_[1].t : 0.0;
+    const bool continues = count_ > 0 && std::abs(t - hist_[0].t) <= kSameTime * spacing;
+    hist_[0] = {t, f_};
     if (!continues) {
       count_ = 1;
       h_ = opt_.h0;
-      last_step_ = 0.0;
     }
   }
 
   double step(const OdeSystem& sys, double& t, VecX& y, double h_limit) override {
     begin_step(sys, t, y, h_limit);
     const double h_cap = std::min(h_limit, opt_.h_max);
-    int non_finite = 0, failures = 0;
+    int non_finite = 0;
     bool rejected = false;
     for (;;) {
       const double h = std::min(h_, h_cap);
-      check_step_size(t, h);
+      check_step_size(t, h, h_cap);
       const int k = count_;
       // Nodes in u = (s − t_0)/L, L the span of the step and the history used, so that they are
       // O(1) apart even when the driver asks for a step much shorter than the history's spacing.
@@ -282,13 +284,11 @@ class Abm final : public IntegratorBase {
         ++stats_.rejected;
         rejected = true;
         h_ = h * std::max(kFacMin, kSafety * std::pow(err, -1.0 / (k + 1)));
-        if (++failures >= 3) count_ = 1;
         continue;
       }
       const bool clipped = h < h_;
       h_ = next_step(h, h_, err, k, 2.0, rejected);
       push(t + h, f_pred_, clipped);
-      last_step_ = h;
       y.swap(y_corr_);
       t += h;
       ++stats_.steps;
@@ -298,7 +298,7 @@ class Abm final : public IntegratorBase {
 
  private:
   static constexpr int kMaxOrder = 4;
-  static constexpr double kSameTime = 1e-6;  // relative to the last step
+  static constexpr double kSameTime = 1e-6;  // relative to the newest spacing of the history
   using Nodes = std::array<double, kMaxOrder>;
   struct Point {
     double t;
@@ -352,8 +352,7 @@ class Abm final : public IntegratorBase {
     hist_[0].f = f;
   }
 
-  double h_;               // proposed next step
-  double last_step_ = 0.0;  // length of the last accepted step (0 after a restart)
+  double h_;  // proposed next step
   std::array<Point, kMaxOrder> hist_{};
   int count_ = 0;  // valid entries of hist_ = the order of the next step
   VecX y_pred_, y_corr_, f_pred_, lte_;
@@ -372,8 +371,8 @@ class Abm final : public IntegratorBase {
 // of f (increment √ε·max(|y_j|, 1)). J and the LU factors are kept across steps while Newton
 // contracts well (rate θ ≤ 0.1); a slower step asks for a fresh J at the next step. K_i is
 // recovered as (Y_i − y − h Σ a_ij K_j)/(hγ) without another evaluation, and y_new = Y_3.
-// When Newton fails (not converged in 10 iterations, diverging, non-finite values) the step is
-// retried with a fresh Jacobian, then with half the step, down to h_min. The step taken is
+// When Newton fails (diverging, too slow to converge within 10 iterations, non-finite values) the
+// step is retried with a fresh Jacobian, then with half the step, down to h_min. The step taken is
 // returned to the driver (which projects and calls accepted() before the next one) rather than
 // completed with internal sub-steps; later steps double back to h0.
 class Sdirk3 final : public IntegratorBase {
@@ -389,10 +388,11 @@ class Sdirk3 final : public IntegratorBase {
 
   double step(const OdeSystem& sys, double& t, VecX& y, double h_limit) override {
     begin_step(sys, t, y, h_limit);
-    double h = std::min(h_, h_limit);
+    const double h_requested = std::min(h_, h_limit);
+    double h = h_requested;
     bool failed = false;
     for (;;) {
-      check_step_size(t, h);
+      check_step_size(t, h, h_requested);
       if (jac_.size() == 0 || (refresh_jacobian_ && !jacobian_here_)) evaluate_jacobian(sys, t, y);
       if (h != h_lu_) {
         lu_.compute(MatX::Identity(sys.n, sys.n) - (h * kGamma) * jac_);
@@ -513,13 +513,12 @@ void validate(const IntegratorOptions& o) {
 }  // namespace
 
 std::unique_ptr<Integrator> make_integrator(const std::string& name, const IntegratorOptions& options) {
-  if (name != "rk4" && name != "dopri5" && name != "abm" && name != "implicit")
-    throw std::invalid_argument("unknown integrator '" + name + "' (expected rk4, dopri5, abm or implicit)");
   validate(options);
   if (name == "rk4") return std::make_unique<Rk4>(options);
   if (name == "dopri5") return std::make_unique<Dopri5>(options);
   if (name == "abm") return std::make_unique<Abm>(options);
-  return std::make_unique<Sdirk3>(options);
+  if (name == "implicit") return std::make_unique<Sdirk3>(options);
+  throw std::invalid_argument("unknown integrator '" + name + "' (expected rk4, dopri5, abm or implicit)");
 }
 
 }  // namespace loopsim
