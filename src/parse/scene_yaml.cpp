@@ -36,6 +36,7 @@ const Keys kSolverKeys = {"method",
                           "max_step",
                           "projection_tolerance",
                           "max_projection_iterations",
+                          "projection_stall_factor",
                           "baumgarte_alpha",
                           "baumgarte_beta"};
 const Keys kOutputKeys = {"every", "bodies", "joints", "points"};
@@ -486,6 +487,8 @@ class Reader {
         s.projection_tolerance = number(v, Bound::positive);
       else if (key == "max_projection_iterations")
         s.max_projection_iterations = positive_integer(v);
+      else if (key == "projection_stall_factor")
+        s.projection_stall_factor = number(v, Bound::non_negative);
       else if (key == "baumgarte_alpha")
         s.baumgarte_alpha = number(v, Bound::non_negative);
       else if (key == "baumgarte_beta")

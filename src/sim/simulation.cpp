@@ -197,7 +197,9 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
         const ProjectionResult pp = project_positions(model_, q, dynamics_->kkt(), dynamics_->workspace(), projection_);
         ++st.position_projections;
         st.position_iterations += pp.iterations;
-        if (!pp.converged) {
+        const double accept = scene_.solver.projection_stall_factor * projection_.tolerance;
+        if (!pp.converged && pp.stagnated && pp.violation <= accept) ++st.projection_stalls;
+        else if (!pp.converged) {
           fail("position projection (Eq. 17) did not converge in " + std::to_string(pp.iterations) + " iterations: pi = " +
                fmt(pp.violation) + ", worst " + (pp.worst_row >= 0 ? model_.row_labels[pp.worst_row] : std::string("row")) +
                (pp.stagnated ? "; pi stopped decreasing: projection_tolerance is below the rounding floor of this model, raise it" : ""));
@@ -206,7 +208,8 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
         const ProjectionResult pv = project_velocities(model_, q, v, dynamics_->kkt(), dynamics_->workspace(), projection_);
         dynamics_->factorized_at(q);
         st.velocity_iterations += pv.iterations;
-        if (!pv.converged) {
+        if (!pv.converged && pv.stagnated && pv.violation <= accept) ++st.projection_stalls;
+        else if (!pv.converged) {
           fail("velocity projection (Eq. 21) did not converge: pi = " + fmt(pv.violation) + ", worst " +
                (pv.worst_row >= 0 ? model_.row_labels[pv.worst_row] : std::string("row")) +
                (pv.stagnated ? "; pi stopped decreasing: projection_tolerance is below the rounding floor of this model, raise it" : ""));

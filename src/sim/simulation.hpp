@@ -32,6 +32,7 @@ struct RunStats {
   long jacobian_evaluations = 0, newton_iterations = 0;
   long position_projections = 0, projection_iterations = 0;  // position + velocity iterations
   long position_iterations = 0, velocity_iterations = 0;
+  long projection_stalls = 0;            // projections accepted within projection_stall_factor·tol
   double max_position_violation = 0.0;   // π (Eq. 18) after each step (after projection, if any)
   double max_velocity_violation = 0.0;   // π (Eq. 22)
   bool energy_tracked = false;

@@ -231,6 +231,41 @@ TEST(Simulation, EveryMethodAndIntegratorRunsTheExamples) {
   }
 }
 
+TEST(Simulation, ParallelogramStaysOnItsBranchThroughSingularPositions) {
+  // 10 s turning over: ~9 turns, 18 passes through the collinear position where the rank of Φ_q
+  // drops and the anti-parallelogram branch meets this one. On the parallelogram branch the
+  // coupler never turns; a branch switch would turn it by O(1) rad. The bound 1e-6 rad is far
+  // above the integration error (measured 3.6e-11 with mlp/dopri5 at 1e-9) and far below a switch.
+  const std::string path = test::models("examples/parallelogram.urdf");
+  const Model m = load(path);
+  const int coupler = m.find_body("coupler");
+  for (const char* method : {"mlp", "lp"})
+    for (const char* integrator : {"dopri5", "rk4", "abm", "implicit"}) {
+      SCOPED_TRACE(std::string(method) + " " + integrator);
+      Scene s = scene_for(path, std::string(integrator) == "implicit" ? 2.0 : 10.0);
+      s.gravity = Vec3(0, -9.81, 0);
+      s.initial["crank_pivot"].velocity = 4.0;
+      s.solver.method = method;
+      s.solver.integrator = integrator;
+      s.solver.tolerance = 1e-9;
+      s.solver.step = 1e-3;
+      s.outputs.every = 0.01;
+      Simulation sim(m, s);
+      State st = sim.initial_state();
+      Recorder rec;
+      const RunResult r = sim.run(st, {&rec});
+      ASSERT_TRUE(r.ok) << r.failure;
+      double worst = 0;
+      for (const VecX& q : rec.q) worst = std::max(worst, Eigen::AngleAxisd(body_quaternion(q, coupler)).angle());
+      EXPECT_LT(worst, 1e-6);
+      double angle = 0.0;  // unwrapped along the output rows
+      for (const VecX& q : rec.q) angle = joint_coordinate(m, m.find_joint("crank_pivot"), q, angle);
+      if (std::string(integrator) != "implicit") {
+        EXPECT_GT(std::abs(angle), 2 * M_PI * 8) << "it must turn over";
+      }
+    }
+}
+
 TEST(Simulation, RunsAreBitwiseIdentical) {
   const std::string path = test::models("examples/spatial_slider_crank.urdf");
   const Model m = load(path);

@@ -105,6 +105,7 @@ int run(const Options& o) {
   j["projection_iterations"] = st.projection_iterations;
   j["position_iterations"] = st.position_iterations;
   j["velocity_iterations"] = st.velocity_iterations;
+  j["projection_stalls"] = st.projection_stalls;
   j["jacobian_evaluations"] = st.jacobian_evaluations;
   j["newton_iterations"] = st.newton_iterations;
   j["max_position_violation"] = st.max_position_violation;
@@ -126,7 +127,8 @@ int run(const Options& o) {
         << "  cost: " << sci(st.wall_time_s) << " s wall, " << sci(st.cpu_time_s) << " s CPU; " << st.steps << " steps ("
         << st.rejected_steps << " rejected), " << st.rhs_evaluations << " evaluations, " << st.factorizations
         << " factorizations, " << st.projection_iterations << " projection iterations (" << st.position_iterations
-        << " position, " << st.velocity_iterations << " velocity).\n"
+        << " position, " << st.velocity_iterations << " velocity"
+        << (st.projection_stalls ? ", " + std::to_string(st.projection_stalls) + " stalled within the stall factor" : std::string()) << ").\n"
         << "  accuracy: max constraint violation pi = " << sci(st.max_position_violation) << " (positions), "
         << sci(st.max_velocity_violation) << " (velocities)";
     if (st.energy_tracked)
