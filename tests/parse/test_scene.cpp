@@ -28,7 +28,7 @@ std::string error_of(const std::string& yaml, const std::vector<std::string>& ov
 const std::string kModel = "model: m.urdf\n";
 const std::string kSolverKeys =
     "method, integrator, linear, tolerance, step, max_step, projection_tolerance, max_projection_iterations, "
-    "baumgarte_alpha, baumgarte_beta";
+    "projection_stall_factor, baumgarte_alpha, baumgarte_beta";
 const std::string kSceneKeys = "model, duration, gravity, initial, effects, loads, solver, outputs, render";
 const std::string kEffects = "gravity, springs, dampers, joint_damping, reactions, energy";
 
