@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <iostream>
 
 #include "dynamics/constraints.hpp"
 #include "dynamics/kinematics.hpp"
@@ -168,8 +169,10 @@ double one_step_order(ProjectionMethod method, int iteration) {
 TEST(Projection, PositionIterationConvergesQuadraticallyForMlpAndLp) {
   // ±0.1: the fit spans three decades of π₀; a linear (p = 1) or superlinear-but-not-quadratic
   // iteration would be far outside.
-  EXPECT_NEAR(one_step_order(ProjectionMethod::Mlp, 0), 2.0, 0.1);
-  EXPECT_NEAR(one_step_order(ProjectionMethod::Lp, 0), 2.0, 0.1);
+  const double mlp = one_step_order(ProjectionMethod::Mlp, 0), lp = one_step_order(ProjectionMethod::Lp, 0);
+  std::cout << "measured order of Eq. 17: mlp " << mlp << ", lp " << lp << "\n";
+  EXPECT_NEAR(mlp, 2.0, 0.1);
+  EXPECT_NEAR(lp, 2.0, 0.1);
 }
 
 TEST(Simulation, ProjectionHoldsAfterEveryStepAndEnergyStaysBounded) {
