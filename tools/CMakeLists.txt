@@ -2,8 +2,10 @@ add_executable(loopsim
   loopsim/main.cpp
   loopsim/check.cpp
   loopsim/run.cpp
+  loopsim/render.cpp
+  loopsim/frames.cpp
 )
-target_link_libraries(loopsim PRIVATE loopsim::core CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(loopsim PRIVATE loopsim::core loopsim::render CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(loopsim PRIVATE LOOPSIM_VERSION="${PROJECT_VERSION}")
 set_target_properties(loopsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
@@ -13,4 +15,11 @@ if(benchmark_FOUND)
   add_executable(loopsim_bench bench/bench_solver.cpp)
   target_link_libraries(loopsim_bench PRIVATE loopsim::core benchmark::benchmark)
   set_target_properties(loopsim_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+endif()
+
+# Renderer benchmarks: ms per frame by stage (draw, readback, PNG encoding).
+if(benchmark_FOUND)
+  add_executable(loopsim_bench_render bench/bench_render.cpp)
+  target_link_libraries(loopsim_bench_render PRIVATE loopsim::render PkgConfig::OSMESA benchmark::benchmark)
+  set_target_properties(loopsim_bench_render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 endif()

@@ -49,7 +49,7 @@
       <inertia ixx="0.0125" ixy="-0.0015" ixz="-0.00225" iyy="0.0195" iyz="-0.00075" izz="0.01775"/>
     </inertial>
     <visual>
-      <origin xyz="0.3 0.1 0.15" rpy="0 0.4405106630 0.3217505544"/>
+      <origin xyz="0.3 0.1 0.15" rpy="0 -0.4429110441 0.3217505544"/>
       <geometry><box size="0.7 0.015 0.015"/></geometry>
       <material name="steel"/>
     </visual>

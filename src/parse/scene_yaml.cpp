@@ -573,4 +573,17 @@ Scene parse_scene_string(const std::string& yaml, const std::string& file, const
   return Reader(file, std::move(written)).scene(root, base_dir);
 }
 
+void write_scene_copy(const std::string& scene_path, const Scene& scene, const std::string& destination) {
+  std::ifstream in(scene_path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  YAML::Node root = load_document(text.str(), scene_path);
+  root["model"] = fs::absolute(scene.model).lexically_normal().string();
+  YAML::Emitter out;
+  out << root;
+  std::ofstream f(destination, std::ios::binary);
+  f << "# copy of " << scene_path << " written by loopsim run (model path made absolute)\n" << out.c_str() << "\n";
+  if (!f) throw InputError({destination, 0}, "cannot write the scene copy");
+}
+
 }  // namespace loopsim

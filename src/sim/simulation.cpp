@@ -164,13 +164,20 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
   if (st.energy_tracked) st.energy_initial = st.energy_final = energy(state);
   measure(state.q, state.v);
 
-  const double T = scene_.duration, every = scene_.outputs.every;
-  long next_row = 0;
-  auto emit = [&](double tt, const VecX& yy) {
-    VecX q = yy.head(nq);
-    normalize_quaternions(q, model_.nb());
-    const VecX v = yy.tail(nv);
-    for (OutputSink* s : sinks) s->sample(tt, q, v);
+  const double T = scene_.duration;
+  struct Clock {
+    OutputSink* sink;
+    double period;
+    long next;  // index of the next sample
+  };
+  std::vector<Clock> clocks;
+  for (OutputSink* s : sinks) clocks.push_back({s, s->period() > 0 ? s->period() : scene_.outputs.every, 0});
+  VecX qe, ve;
+  auto emit = [&](Clock& c, double tt, const VecX& yy) {
+    qe = yy.head(nq);
+    normalize_quaternions(qe, model_.nb());
+    ve = yy.tail(nv);
+    c.sink->sample(tt, qe, ve);
   };
   auto fail = [&](const std::string& why) {
     res.ok = false;
@@ -179,8 +186,10 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
 
   try {
     integrator->accepted(sys, t, y);
-    emit(0.0, y);
-    next_row = 1;
+    for (Clock& c : clocks) {
+      emit(c, 0.0, y);
+      c.next = 1;
+    }
     double last_progress = 0.0;
     while (t < T * (1 - 1e-12)) {
       const double t0 = t;
@@ -228,9 +237,10 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
         st.energy_final = energy(state);
         st.max_energy_drift = std::max(st.max_energy_drift, std::abs(st.energy_final - st.energy_initial));
       }
-      // Output rows whose times fall in (t0, t].
-      for (double tr = next_row * every; tr <= t * (1 + 1e-12) && tr <= T * (1 + 1e-12); tr = ++next_row * every)
-        emit(std::min(tr, T), hermite(std::min(tr, t), t0, y0, f0, t, y, integrator->derivative()));
+      // Samples whose times fall in (t0, t], on each sink's clock.
+      for (Clock& c : clocks)
+        for (double tr = c.next * c.period; tr <= t * (1 + 1e-12) && tr <= T * (1 + 1e-12); tr = ++c.next * c.period)
+          emit(c, std::min(tr, T), hermite(std::min(tr, t), t0, y0, f0, t, y, integrator->derivative()));
       if (progress) {
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
         if (wall - last_progress > 0.2) {
@@ -239,8 +249,9 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
         }
       }
     }
-    // The last row at T when the output clock does not divide the duration.
-    if (res.ok && std::abs((next_row - 1) * every - T) > 1e-9 * T) emit(T, y);
+    // The last sample at T when a clock does not divide the duration.
+    for (Clock& c : clocks)
+      if (res.ok && std::abs((c.next - 1) * c.period - T) > 1e-9 * T) emit(c, T, y);
   } catch (const IntegrationError& e) {
     fail(std::string("the integrator failed: ") + e.what());
   }

@@ -19,10 +19,13 @@
 
 namespace loopsim {
 
-// Receives the state at output times (t = 0, every, 2·every, ..., and the final time).
+// Receives the state at its own output times t = 0, P, 2P, ... (and the final time when P does not
+// divide the duration), interpolated between integration steps: P = period(), or the scene's
+// outputs.every when period() is 0. Frames have their own clock (render.fps), CSVs theirs.
 class OutputSink {
  public:
   virtual ~OutputSink() = default;
+  virtual double period() const { return 0.0; }
   virtual void sample(double t, const VecX& q, const VecX& v) = 0;
 };
 

@@ -13,5 +13,6 @@ constexpr int kExitBadInput = 2;  // the input is wrong: FILE:LINE: error: ...
 // Registers `check` on app; the returned callback runs it when selected.
 std::function<int()> add_check(CLI::App& app);
 std::function<int()> add_run(CLI::App& app);
+std::function<int()> add_render(CLI::App& app);
 
 }  // namespace loopsim::cli

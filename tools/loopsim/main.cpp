@@ -8,6 +8,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("loopsim ") + LOOPSIM_VERSION);
   auto check = loopsim::cli::add_check(app);
   auto run = loopsim::cli::add_run(app);
+  auto render = loopsim::cli::add_render(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   try {
     if (app.got_subcommand("check")) return check();
     if (app.got_subcommand("run")) return run();
+    if (app.got_subcommand("render")) return render();
   } catch (const std::exception& e) {
     std::cerr << "loopsim: error: " << e.what() << "\n";
     return loopsim::cli::kExitFailed;

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "frames.hpp"
 #include "io/csv_outputs.hpp"
 #include "parse/scene_yaml.hpp"
 #include "parse/urdf.hpp"
@@ -29,6 +30,7 @@ struct Options {
   std::string out;
   std::vector<std::string> sets;
   bool quiet = false;
+  bool video = false;
 };
 
 std::string sci(double x) {
@@ -58,7 +60,7 @@ int run(const Options& o) {
   std::vector<std::unique_ptr<OutputSink>> sinks;
   try {
     fs::create_directories(dir);
-    fs::copy_file(o.scene, dir / "scene.yaml", fs::copy_options::overwrite_existing);
+    write_scene_copy(o.scene, *scene, (dir / "scene.yaml").string());
     const OutputSettings& out = scene->outputs;
     if (out.all_bodies || !out.bodies.empty()) sinks.push_back(std::make_unique<BodiesCsv>(*model, out, (dir / "bodies.csv").string()));
     if (out.all_joints || !out.joints.empty()) sinks.push_back(std::make_unique<JointsCsv>(*model, out, (dir / "joints.csv").string()));
@@ -66,6 +68,21 @@ int run(const Options& o) {
   } catch (const std::exception& e) {
     std::cerr << "loopsim: error: " << e.what() << "\n";
     return kExitFailed;
+  }
+  // Rendering is an effect: without render.enabled no GL context is created at all.
+  std::unique_ptr<FrameWriter> frames;
+  if (scene->render.enabled) {
+    try {
+      const render::FrameSettings fs_settings = render::frame_settings(scene->render, scene->file);
+      frames = std::make_unique<FrameWriter>(*model, fs_settings, dir);
+      sinks.push_back(std::make_unique<FrameSink>(*model, *frames, fs_settings.fps, fs_settings.overlay_channel));
+    } catch (const InputError& e) {
+      std::cerr << e.what() << "\n";
+      return kExitBadInput;
+    } catch (const std::exception& e) {
+      std::cerr << "loopsim: error: " << e.what() << "\n";
+      return kExitFailed;
+    }
   }
   std::vector<OutputSink*> raw;
   for (auto& s : sinks) raw.push_back(s.get());
@@ -78,7 +95,19 @@ int run(const Options& o) {
     std::fprintf(stderr, "\r  t = %8.4f s / %g s   real-time factor %7.3g   ETA %6.1f s ", t, T, rtf, eta);
   };
   const int rank = constraint_rank(*model, state.q, MobilityOptions{}.rank_tolerance);
-  const RunResult r = sim->run(state, raw, tty ? std::function<void(double, double)>(progress) : nullptr);
+  RunResult r;
+  std::string frames_note;
+  try {
+    r = sim->run(state, raw, tty ? std::function<void(double, double)>(progress) : nullptr);
+    if (frames) {
+      frames->finish();
+      frames_note = std::to_string(frames->frames()) + " frames in " + frames->folder().string() + "/";
+      if (o.video) frames_note += "; " + write_video(dir, render::frame_settings(scene->render, scene->file).fps);
+    }
+  } catch (const std::exception& e) {
+    r.ok = false;
+    r.failure = std::string("rendering failed: ") + e.what();
+  }
   if (tty) std::fprintf(stderr, "\r%80s\r", "");
   const RunStats& st = r.stats;
 
@@ -133,7 +162,9 @@ int run(const Options& o) {
         << sci(st.max_velocity_violation) << " (velocities)";
     if (st.energy_tracked)
       rep << "; energy " << st.energy_initial << " J -> " << st.energy_final << " J, max drift " << sci(st.max_energy_drift) << " J";
-    rep << ".\n  outputs in " << dir.string() << "/\n";
+    rep << ".\n  outputs in " << dir.string() << "/";
+    if (!frames_note.empty()) rep << "; " << frames_note;
+    rep << "\n";
     std::cout << rep.str();
   }
   if (!r.ok) {
@@ -152,6 +183,7 @@ std::function<int()> add_run(CLI::App& app) {
   cmd->add_option("--out", opts->out, "Output folder (default out/<scene name>)");
   cmd->add_option("--set", opts->sets, "Override a scene value, e.g. --set solver.tolerance=1e-6 (repeatable)");
   cmd->add_flag("--quiet", opts->quiet, "No progress line and no report");
+  cmd->add_flag("--video", opts->video, "With render.enabled and ffmpeg on the PATH, also write DIR/video.mp4");
   return [opts] { return run(*opts); };
 }
 

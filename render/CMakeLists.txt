@@ -1,0 +1,14 @@
+# loopsim::render — scene building (no GL), the OSMesa renderer, meshes through assimp, PNG.
+add_library(loopsim_render
+  draw_list.cpp
+  gl_context.cpp
+  mesh_cache.cpp
+  renderer.cpp
+  png_io.cpp
+  image_diff.cpp
+  overlay.cpp
+  frame_settings.cpp
+)
+add_library(loopsim::render ALIAS loopsim_render)
+target_include_directories(loopsim_render PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(loopsim_render PUBLIC loopsim::core PRIVATE PkgConfig::OSMESA assimp::assimp PNG::PNG)

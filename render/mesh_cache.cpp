@@ -1,0 +1,135 @@
+#include "render/mesh_cache.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <system_error>
+
+#include <assimp/Importer.hpp>
+#include <assimp/config.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include "render/renderer.hpp"
+
+namespace loopsim::render {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string normalized(const std::string& path) {
+  if (path.empty()) throw RenderError("a mesh item has an empty mesh_path");
+  std::error_code ec;
+  const fs::path abs = fs::absolute(path, ec);
+  return ec ? path : abs.lexically_normal().string();
+}
+
+std::string lower_extension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+}  // namespace
+
+MeshData load_mesh_file(const std::string& path_in) {
+  const std::string path = normalized(path_in);
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw RenderError("mesh file '" + path + "' does not exist");
+
+  Assimp::Importer importer;
+  importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 60.0f);
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
+  unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
+                   aiProcess_GenSmoothNormals | aiProcess_SortByPType;
+  if (lower_extension(path) == ".stl") {
+    // STL stores one (often zero or sloppy) normal per facet: drop it and generate smooth ones.
+    importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS);
+    flags |= aiProcess_RemoveComponent;
+  }
+  const aiScene* scene = importer.ReadFile(path, flags);
+  if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
+    throw RenderError("cannot load mesh '" + path + "': " + importer.GetErrorString());
+
+  MeshData mesh;
+  mesh.path = path;
+  std::size_t nv = 0, nf = 0;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    nv += scene->mMeshes[m]->mNumVertices;
+    nf += scene->mMeshes[m]->mNumFaces;
+  }
+  mesh.vertices.reserve(6 * nv);
+  mesh.indices.reserve(3 * nf);
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* am = scene->mMeshes[m];
+    if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;  // points and lines
+    const auto base = static_cast<std::uint32_t>(mesh.vertex_count());
+    for (unsigned v = 0; v < am->mNumVertices; ++v) {
+      const aiVector3D& p = am->mVertices[v];
+      const aiVector3D n = am->mNormals ? am->mNormals[v] : aiVector3D(0, 0, 0);
+      mesh.vertices.insert(mesh.vertices.end(), {p.x, p.y, p.z, n.x, n.y, n.z});
+    }
+    for (unsigned f = 0; f < am->mNumFaces; ++f) {
+      const aiFace& face = am->mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      for (int k = 0; k < 3; ++k) mesh.indices.push_back(base + face.mIndices[k]);
+    }
+  }
+  if (mesh.indices.empty()) throw RenderError("mesh '" + path + "' has no triangles");
+
+  // Degenerate or missing normals: the normal of a triangle using the vertex.
+  for (std::size_t t = 0; t < mesh.indices.size(); t += 3) {
+    float* v[3];
+    for (int k = 0; k < 3; ++k) v[k] = &mesh.vertices[6 * mesh.indices[t + k]];
+    const Eigen::Map<const Eigen::Vector3f> a(v[0]), b(v[1]), c(v[2]);
+    Eigen::Vector3f fn = (b - a).cross(c - a);
+    if (fn.squaredNorm() == 0.0f) continue;
+    fn.normalize();
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Map<Eigen::Vector3f> n(v[k] + 3);
+      if (!(n.squaredNorm() > 1e-12f) || !n.allFinite()) n = fn;
+    }
+  }
+  mesh.min = Vec3::Constant(INFINITY);
+  mesh.max = Vec3::Constant(-INFINITY);
+  for (std::size_t i = 0; i < mesh.vertices.size(); i += 6) {
+    const Vec3 p(mesh.vertices[i], mesh.vertices[i + 1], mesh.vertices[i + 2]);
+    mesh.min = mesh.min.cwiseMin(p);
+    mesh.max = mesh.max.cwiseMax(p);
+  }
+  return mesh;
+}
+
+std::shared_ptr<const MeshData> MeshCache::get(const std::string& path) {
+  const std::string key = normalized(path);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (const auto it = meshes_.find(key); it != meshes_.end()) return it->second;
+  ++loads_;
+  auto mesh = std::make_shared<const MeshData>(load_mesh_file(key));
+  meshes_.emplace(key, mesh);
+  return mesh;
+}
+
+int MeshCache::load_count() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return loads_;
+}
+
+std::size_t MeshCache::size() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return meshes_.size();
+}
+
+void MeshCache::clear() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  meshes_.clear();
+}
+
+MeshCache& MeshCache::shared() {
+  static MeshCache cache;
+  return cache;
+}
+
+}  // namespace loopsim::render

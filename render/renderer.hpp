@@ -1,0 +1,63 @@
+// Off-screen rendering with OSMesa: an RAII context and a renderer that draws a DrawItem list
+// with a perspective camera, a directional light + ambient (per-pixel lighting), a ground plane
+// with a checker, shadows and anti-aliasing where they stay cheap, into an RGBA8 image whose first
+// row is the TOP of the picture (GL's origin is bottom-left; the renderer flips on readback).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "render/draw_list.hpp"
+
+namespace loopsim::render {
+
+struct RenderError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct Camera {
+  Vec3 eye{4.0, -4.0, 3.0};
+  Vec3 target = Vec3::Zero();
+  Vec3 up = Vec3::UnitZ();
+  double fov_deg = 45.0;                 // vertical field of view
+  double near_m = 0.05, far_m = 200.0;
+};
+
+struct RenderOptions {
+  int width = 640, height = 480;
+  bool ground = true;                    // checker ground plane
+  double ground_height = 0.0;            // m, plane z = ground_height (world z up) ...
+  Vec3 ground_normal = Vec3::UnitZ();    // ... or the plane normal to this through the origin
+  bool shadows = true;
+  int shadow_map_size = 1024;          // 2048² costs ~2 ms more per 640×480 frame on llvmpipe
+  int samples = 1;                       // MSAA samples (llvmpipe offers 4; costs ~45 % of the frame rate)
+  std::array<float, 3> background{0.85f, 0.88f, 0.92f};
+  Vec3 light_direction{-0.4, -0.3, -1.0};  // world, towards which the light shines
+};
+
+struct Image {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgba;        // width·height·4, row 0 = top
+};
+
+// Throws RenderError (with a clear message) when OSMesa is missing or the context fails.
+class Renderer {
+ public:
+  explicit Renderer(const RenderOptions& options);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  void draw(const std::vector<DrawItem>& items, const Camera& camera);
+  // The last drawn frame, read back and flipped to top-first rows.
+  const Image& read();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace loopsim::render

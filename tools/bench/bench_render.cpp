@@ -1,0 +1,176 @@
+// Renderer benchmarks (Google Benchmark): milliseconds per frame by stage at 640×480 and
+// 1280×720 — draw (20 bodies and one 1280-triangle mesh, lit checker ground, 2048² shadow map,
+// 4× MSAA, waited for so that llvmpipe's rasterizer threads are included), readback
+// (glReadPixels + row flip), and PNG encoding at zlib level 1. Real (wall) time: llvmpipe draws on
+// its own threads. Medians:
+//   build/loopsim_bench_render --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <GL/gl.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "render/png_io.hpp"
+#include "render/renderer.hpp"
+
+namespace loopsim::render {
+namespace {
+
+namespace fs = std::filesystem;
+
+// An icosphere of 20·4³ = 1280 triangles as a binary STL file in the temporary folder.
+std::string icosphere_stl() {
+  static const std::string path = [] {
+    const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+    std::vector<Vec3> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                           {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+    std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                                         {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
+                                         {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+    for (Vec3& p : v) p.normalize();
+    for (int level = 0; level < 3; ++level) {
+      std::map<std::pair<int, int>, int> mid;
+      const auto midpoint = [&](int a, int b) {
+        const auto key = std::minmax(a, b);
+        if (const auto it = mid.find(key); it != mid.end()) return it->second;
+        v.push_back((v[a] + v[b]).normalized());
+        return mid[key] = static_cast<int>(v.size()) - 1;
+      };
+      std::vector<std::array<int, 3>> g;
+      for (const auto& [a, b, c] : f) {
+        const int ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
+        g.insert(g.end(), {{a, ab, ca}, {b, bc, ab}, {c, ca, bc}, {ab, bc, ca}});
+      }
+      f = std::move(g);
+    }
+    const std::string file = (fs::temp_directory_path() / "loopsim_bench_icosphere.stl").string();
+    std::FILE* out = std::fopen(file.c_str(), "wb");
+    if (!out) throw RenderError("cannot write " + file);
+    char header[80] = "loopsim benchmark icosphere";
+    std::fwrite(header, 1, 80, out);
+    const auto count = static_cast<std::uint32_t>(f.size());
+    std::fwrite(&count, 4, 1, out);
+    for (const auto& [a, b, c] : f) {
+      const Vec3 n = (v[b] - v[a]).cross(v[c] - v[a]).normalized();
+      float data[12];
+      for (int k = 0; k < 3; ++k) data[k] = float(n[k]);
+      for (int k = 0; k < 3; ++k) data[3 + k] = float(v[a][k]), data[6 + k] = float(v[b][k]), data[9 + k] = float(v[c][k]);
+      const std::uint16_t attribute = 0;
+      std::fwrite(data, 4, 12, out);
+      std::fwrite(&attribute, 2, 1, out);
+    }
+    std::fclose(out);
+    return file;
+  }();
+  return path;
+}
+
+// A mechanism-sized scene: 20 primitives (a 5 × 4 array of links, joints and bobs) and the mesh.
+std::vector<DrawItem> scene() {
+  std::vector<DrawItem> items;
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 4; ++j) {
+      DrawItem d;
+      const int k = i * 4 + j;
+      d.shape = k % 3 == 0 ? DrawItem::Shape::Box : k % 3 == 1 ? DrawItem::Shape::Cylinder : DrawItem::Shape::Sphere;
+      d.X_WG.p = Vec3(-2.0 + i, -1.5 + j, 0.4 + 0.3 * ((i + j) % 3));
+      d.X_WG.R = rotation_from_rpy(Vec3(0.3 * i, 0.2 * j, 0.1 * k));
+      d.scale = d.shape == DrawItem::Shape::Box ? Vec3(0.6, 0.2, 0.3)
+                : d.shape == DrawItem::Shape::Cylinder ? Vec3(0.15, 0.15, 0.8)
+                                                       : Vec3::Constant(0.35);
+      d.rgba = {0.3f + 0.03f * k, 0.5f, 0.9f - 0.03f * k, 1.0f};
+      items.push_back(d);
+    }
+  DrawItem mesh;
+  mesh.shape = DrawItem::Shape::Mesh;
+  mesh.mesh_path = icosphere_stl();
+  mesh.X_WG.p = Vec3(0.0, 0.0, 1.6);
+  mesh.scale = Vec3::Constant(0.5);
+  mesh.rgba = {0.85f, 0.6f, 0.2f, 1.0f};
+  items.push_back(mesh);
+  return items;
+}
+
+RenderOptions options(const benchmark::State& state) {
+  RenderOptions o;
+  o.width = static_cast<int>(state.range(0));
+  o.height = static_cast<int>(state.range(1));
+  o.shadow_map_size = 2048;
+  o.samples = static_cast<int>(state.range(2));
+  return o;
+}
+
+Camera camera() {
+  Camera c;
+  c.eye = Vec3(5.0, -5.0, 3.5);
+  c.target = Vec3(0.0, 0.0, 0.5);
+  return c;
+}
+
+// Waits until the frame is drawn: reading one pixel of the resolved image (draw() leaves it bound
+// for reading) waits for the frame's work, as glFinish does (both measured the same).
+void wait_for_frame() {
+  std::uint8_t pixel[4];
+  glReadPixels(0, 0, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE, pixel);
+  benchmark::DoNotOptimize(pixel);
+}
+
+void BM_Draw(benchmark::State& state) {
+  Renderer r(options(state));
+  const auto items = scene();
+  r.draw(items, camera());  // shader variants are compiled on first use
+  wait_for_frame();
+  for (auto _ : state) {
+    r.draw(items, camera());
+    wait_for_frame();
+  }
+}
+
+void BM_Readback(benchmark::State& state) {
+  Renderer r(options(state));
+  const auto items = scene();
+  r.draw(items, camera());
+  wait_for_frame();
+  for (auto _ : state) benchmark::DoNotOptimize(r.read().rgba.data());
+}
+
+void BM_Frame(benchmark::State& state) {  // draw + readback, what a frame sequence pays for GL
+  Renderer r(options(state));
+  const auto items = scene();
+  r.draw(items, camera());
+  r.read();
+  for (auto _ : state) {
+    r.draw(items, camera());
+    benchmark::DoNotOptimize(r.read().rgba.data());
+  }
+}
+
+void BM_EncodePng(benchmark::State& state) {
+  Renderer r(options(state));
+  r.draw(scene(), camera());
+  const Image image = r.read();
+  const std::string file = (fs::temp_directory_path() / "loopsim_bench_frame.png").string();
+  for (auto _ : state) write_png(file, image, 1);
+  state.counters["bytes"] = static_cast<double>(fs::file_size(file));
+}
+
+void sizes(benchmark::internal::Benchmark* b) {
+  b->Args({640, 480, 4})->Args({1280, 720, 4})->Unit(benchmark::kMillisecond)->UseRealTime();
+}
+
+BENCHMARK(BM_Draw)->Apply(sizes)->Args({640, 480, 1})->Args({1280, 720, 1});
+BENCHMARK(BM_Readback)->Apply(sizes);
+BENCHMARK(BM_Frame)->Apply(sizes);
+BENCHMARK(BM_EncodePng)->Apply(sizes);
+
+}  // namespace
+}  // namespace loopsim::render
+
+BENCHMARK_MAIN();

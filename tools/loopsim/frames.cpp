@@ -1,0 +1,128 @@
+#include "frames.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+
+#include "dynamics/constraints.hpp"
+#include "dynamics/kinematics.hpp"
+#include "render/overlay.hpp"
+#include "render/png_io.hpp"
+
+namespace loopsim::cli {
+
+namespace fs = std::filesystem;
+
+FrameWriter::FrameWriter(const Model& model, const render::FrameSettings& settings, const fs::path& dir)
+    : model_(model), settings_(settings), frames_dir_(dir / "frames") {
+  if (settings_.mode == render::FrameSettings::CameraMode::Follow) {
+    follow_link_ = model.find_link(settings_.follow_link);
+    if (follow_link_ < 0)
+      throw InputError({model.file, 0}, "render.camera.link names unknown link '" + settings_.follow_link + "'");
+  }
+  fs::create_directories(frames_dir_);
+  for (const auto& e : fs::directory_iterator(frames_dir_))
+    if (e.path().filename().string().rfind("frame_", 0) == 0) fs::remove(e.path());
+  renderer_ = std::make_unique<render::Renderer>(settings_.options);
+  index_.open(frames_dir_ / "index.csv");
+  index_ << "frame,time\n";
+  encoder_ = std::thread([this] { encode_loop(); });
+}
+
+FrameWriter::~FrameWriter() {
+  try {
+    finish();
+  } catch (...) {
+  }
+}
+
+void FrameWriter::encode_loop() {
+  for (;;) {
+    std::pair<std::string, render::Image> job;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      cv_.wait(lock, [&] { return !queue_.empty() || done_; });
+      if (queue_.empty()) return;
+      job = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    cv_.notify_all();
+    try {
+      render::write_png(job.first, job.second, settings_.compression);
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (error_.empty()) error_ = e.what();
+    }
+  }
+}
+
+void FrameWriter::frame(double t, const std::vector<Transform>& X_WL, double channel) {
+  const Vec3 followed = follow_link_ >= 0 ? X_WL[follow_link_].p : Vec3::Zero();
+  renderer_->draw(render::build_scene(model_, X_WL), render::camera_at(settings_, t, followed));
+  render::Image image = renderer_->read();
+  char text[96];
+  const int scale = std::max(1, settings_.options.height / 240);
+  if (settings_.overlay_time) {
+    std::snprintf(text, sizeof text, "t = %.3f s", t);
+    render::draw_text(image, 8 * scale, 8 * scale, text, {20, 20, 20, 255}, scale);
+  }
+  if (std::isfinite(channel)) {
+    std::snprintf(text, sizeof text, "%s = %.4g", settings_.overlay_channel.c_str(), channel);
+    render::draw_text(image, 8 * scale, 20 * scale, text, {20, 20, 20, 255}, scale);
+  }
+  char name[32];
+  std::snprintf(name, sizeof name, "frame_%06ld.png", count_);
+  index_ << count_ << "," << t << "\n";
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    cv_.wait(lock, [&] { return queue_.size() < 4; });  // bounded: at most four frames in memory
+    if (!error_.empty()) throw render::RenderError(error_);
+    queue_.emplace_back((frames_dir_ / name).string(), std::move(image));
+  }
+  cv_.notify_all();
+  ++count_;
+}
+
+void FrameWriter::finish() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (done_) return;
+    done_ = true;
+  }
+  cv_.notify_all();
+  if (encoder_.joinable()) encoder_.join();
+  index_.flush();
+  if (!error_.empty()) throw render::RenderError(error_);
+}
+
+FrameSink::FrameSink(const Model& model, FrameWriter& writer, double fps, const std::string& channel)
+    : model_(model), writer_(writer), fps_(fps), reference_(std::numeric_limits<double>::quiet_NaN()) {
+  if (channel.empty()) return;
+  const auto dot = channel.rfind('.');
+  const std::string joint = channel.substr(0, dot), what = dot == std::string::npos ? "" : channel.substr(dot + 1);
+  channel_joint_ = model.find_joint(joint);
+  if (channel_joint_ < 0 || (what != "q" && what != "qd") || !has_scalar_coordinate(model.joints[channel_joint_].type))
+    throw InputError({model.file, 0}, "render.overlay.channel must be <joint>.q or <joint>.qd of a 1-DOF joint, not '" + channel + "'");
+  channel_rate_ = what == "qd";
+}
+
+void FrameSink::sample(double t, const VecX& q, const VecX& v) {
+  double channel = std::numeric_limits<double>::quiet_NaN();
+  if (channel_joint_ >= 0) {
+    const CoordinateRates r = joint_coordinate_rates(model_, channel_joint_, q, v, reference_);
+    if (model_.joints[channel_joint_].type != JointType::Prismatic) reference_ = r.value;
+    channel = channel_rate_ ? r.rate : r.value;
+  }
+  writer_.frame(t, link_poses(model_, q), channel);
+}
+
+std::string write_video(const fs::path& dir, double fps) {
+  if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) return "video skipped: ffmpeg is not on the PATH";
+  const std::string cmd = "ffmpeg -loglevel error -y -framerate " + std::to_string(fps) + " -i '" +
+                          (dir / "frames" / "frame_%06d.png").string() + "' -pix_fmt yuv420p -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '" +
+                          (dir / "video.mp4").string() + "'";
+  return std::system(cmd.c_str()) == 0 ? "video: " + (dir / "video.mp4").string() : "video failed: ffmpeg returned an error";
+}
+
+}  // namespace loopsim::cli

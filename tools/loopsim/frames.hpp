@@ -1,0 +1,74 @@
+// Frames: body poses rendered off-screen (OSMesa) to numbered PNG files on their own clock
+// (render.fps of simulated time), with frames/index.csv (frame, time). PNG encoding and writing run
+// on a second thread, overlapped with drawing; a new file per frame, no fsync.
+#pragma once
+
+#include <condition_variable>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "model/model.hpp"
+#include "render/draw_list.hpp"
+#include "render/frame_settings.hpp"
+#include "render/renderer.hpp"
+#include "sim/simulation.hpp"
+
+namespace loopsim::cli {
+
+class FrameWriter {
+ public:
+  // Creates DIR/frames (emptied of earlier frame_*.png) and the GL context.
+  FrameWriter(const Model& model, const render::FrameSettings& settings, const std::filesystem::path& dir);
+  ~FrameWriter();  // finish()
+  FrameWriter(const FrameWriter&) = delete;
+  FrameWriter& operator=(const FrameWriter&) = delete;
+
+  // Draws the frame at time t from the link poses; `channel` is the overlay value (NaN: none).
+  void frame(double t, const std::vector<Transform>& X_WL, double channel);
+  void finish();  // waits for the encoder; idempotent
+  long frames() const { return count_; }
+  const std::filesystem::path& folder() const { return frames_dir_; }
+
+ private:
+  const Model& model_;
+  render::FrameSettings settings_;
+  std::filesystem::path frames_dir_;
+  std::unique_ptr<render::Renderer> renderer_;
+  int follow_link_ = -1;
+  std::ofstream index_;
+  long count_ = 0;
+  // Encoder thread: a bounded queue of (path, image).
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<std::pair<std::string, render::Image>> queue_;
+  bool done_ = false;
+  std::string error_;
+  std::thread encoder_;
+  void encode_loop();
+};
+
+// An OutputSink that renders every 1/fps of simulated time.
+class FrameSink : public OutputSink {
+ public:
+  FrameSink(const Model& model, FrameWriter& writer, double fps, const std::string& channel);
+  double period() const override { return 1.0 / fps_; }
+  void sample(double t, const VecX& q, const VecX& v) override;
+
+ private:
+  const Model& model_;
+  FrameWriter& writer_;
+  double fps_;
+  int channel_joint_ = -1;
+  bool channel_rate_ = false;
+  double reference_;
+};
+
+// `ffmpeg` on the PATH: frames → DIR/video.mp4 (returns a one-line status for the report).
+std::string write_video(const std::filesystem::path& dir, double fps);
+
+}  // namespace loopsim::cli
