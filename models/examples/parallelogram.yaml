@@ -12,3 +12,12 @@ outputs:
   every: 0.01
   bodies: all
   joints: all
+render:
+  enabled: true
+  fps: 30
+  width: 640
+  height: 480
+  camera: {mode: fixed, position: [1.0, 0.3, 5.5], target: [1.0, 0.3, 0.0], fov: 45}
+  up: [0, 1, 0]
+  ground_height: -0.3      # the checker plane z = -0.3 is a backdrop behind the xy-plane linkage
+  overlay: {time: true, channel: crank_pivot.qd}

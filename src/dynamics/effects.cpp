@@ -35,7 +35,6 @@ Effects make_effects(const Model& model, const Scene& scene) {
   e.springs = listed("springs");
   e.dampers = listed("dampers");
   e.joint_damping = listed("joint_damping");
-  e.reactions = listed("reactions");
   if (e.joint_damping)
     for (size_t j = 0; j < model.joints.size(); ++j)
       if (model.joints[j].damping > 0.0 && has_scalar_coordinate(model.joints[j].type)) e.damped_joints.push_back(static_cast<int>(j));

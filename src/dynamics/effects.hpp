@@ -30,7 +30,6 @@ struct Effects {
   bool springs = false;          // stiffness of the model's spring-dampers
   bool dampers = false;          // damping of the model's spring-dampers
   bool joint_damping = false;    // <dynamics damping> of joints
-  bool reactions = false;        // output: constraint reactions
   std::vector<JointLoad> loads;  // scene loads act whenever listed
   std::vector<int> damped_joints;
 

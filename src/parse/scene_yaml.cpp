@@ -549,8 +549,8 @@ class Reader {
 }  // namespace
 
 const std::vector<std::string>& known_effects() {
-  static const std::vector<std::string> effects = {"gravity",       "springs",   "dampers",
-                                                   "joint_damping", "reactions", "energy"};
+  // Only what is implemented: an effect that is accepted must compute something.
+  static const std::vector<std::string> effects = {"gravity", "springs", "dampers", "joint_damping"};
   return effects;
 }
 

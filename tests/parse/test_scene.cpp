@@ -30,7 +30,7 @@ const std::string kSolverKeys =
     "method, integrator, linear, tolerance, step, max_step, projection_tolerance, max_projection_iterations, "
     "projection_stall_factor, baumgarte_alpha, baumgarte_beta";
 const std::string kSceneKeys = "model, duration, gravity, initial, effects, loads, solver, outputs, render";
-const std::string kEffects = "gravity, springs, dampers, joint_damping, reactions, energy";
+const std::string kEffects = "gravity, springs, dampers, joint_damping";
 
 // ---------------------------------------------------------------------------------------------
 // Reading

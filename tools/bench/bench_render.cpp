@@ -17,6 +17,9 @@
 #include <string>
 #include <vector>
 
+#include "dynamics/kinematics.hpp"
+#include "parse/urdf.hpp"
+#include "render/draw_list.hpp"
 #include "render/png_io.hpp"
 #include "render/renderer.hpp"
 
@@ -165,6 +168,15 @@ void sizes(benchmark::internal::Benchmark* b) {
   b->Args({640, 480, 4})->Args({1280, 720, 4})->Unit(benchmark::kMillisecond)->UseRealTime();
 }
 
+// Scene build: visuals and link poses of the spatial slider-crank example into draw items (no GL).
+void BM_BuildScene(benchmark::State& state) {
+  Diagnostics d;
+  const Model m = load_model(std::string(LOOPSIM_MODELS_DIR) + "/examples/spatial_slider_crank.urdf", {}, d);
+  const auto X = link_poses(m, forward_kinematics(m));
+  for (auto _ : state) benchmark::DoNotOptimize(build_scene(m, X).data());
+}
+
+BENCHMARK(BM_BuildScene)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Draw)->Apply(sizes)->Args({640, 480, 1})->Args({1280, 720, 1});
 BENCHMARK(BM_Readback)->Apply(sizes);
 BENCHMARK(BM_Frame)->Apply(sizes);

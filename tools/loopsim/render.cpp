@@ -27,6 +27,7 @@ struct Options {
   int width = 0, height = 0;
   double fps = 0;
   bool video = false;
+  std::vector<std::string> package_path;
 };
 
 struct Table {
@@ -74,7 +75,7 @@ int run(const Options& o) {
   try {
     const Scene scene = parse_scene_file((dir / "scene.yaml").string(), sets);
     Diagnostics diag;
-    const Model model = load_model(scene.model, {}, diag);
+    const Model model = load_model(scene.model, UrdfOptions{o.package_path, false, true}, diag);
     const render::FrameSettings settings = render::frame_settings(scene.render, scene.file);
     const Table bodies = read_csv(dir / "bodies.csv");
     // Columns of each link (x, y, z, qw, qx, qy, qz), or -1 for ground links (poses from the model).
@@ -148,6 +149,7 @@ std::function<int()> add_render(CLI::App& app) {
   cmd->add_option("--width", opts->width, "Frame width in pixels");
   cmd->add_option("--height", opts->height, "Frame height in pixels");
   cmd->add_option("--fps", opts->fps, "Frames per second of simulated time");
+  cmd->add_option("--package-path", opts->package_path, "Folder searched for package:// meshes (repeatable; also $LOOPSIM_PACKAGE_PATH)");
   cmd->add_flag("--video", opts->video, "With ffmpeg on the PATH, also write DIR/video.mp4");
   return [opts] { return run(*opts); };
 }

@@ -31,6 +31,7 @@ struct Options {
   std::vector<std::string> sets;
   bool quiet = false;
   bool video = false;
+  std::vector<std::string> package_path;
 };
 
 std::string sci(double x) {
@@ -48,7 +49,7 @@ int run(const Options& o) {
   State state;
   try {
     scene = std::make_unique<Scene>(parse_scene_file(o.scene, o.sets));
-    model = std::make_unique<Model>(load_model(scene->model, {}, diag));
+    model = std::make_unique<Model>(load_model(scene->model, UrdfOptions{o.package_path, false, true}, diag));
     for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";
     sim = std::make_unique<Simulation>(*model, *scene);
     state = sim->initial_state();
@@ -183,6 +184,7 @@ std::function<int()> add_run(CLI::App& app) {
   cmd->add_option("--out", opts->out, "Output folder (default out/<scene name>)");
   cmd->add_option("--set", opts->sets, "Override a scene value, e.g. --set solver.tolerance=1e-6 (repeatable)");
   cmd->add_flag("--quiet", opts->quiet, "No progress line and no report");
+  cmd->add_option("--package-path", opts->package_path, "Folder searched for package:// meshes (repeatable; also $LOOPSIM_PACKAGE_PATH)");
   cmd->add_flag("--video", opts->video, "With render.enabled and ffmpeg on the PATH, also write DIR/video.mp4");
   return [opts] { return run(*opts); };
 }
