@@ -3,8 +3,15 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 #include "model/model_builder.hpp"
@@ -58,6 +65,28 @@ inline std::string massive_link(const std::string& name, const std::string& extr
   return "  <link name=\"" + name +
          "\"><inertial><mass value=\"1\"/><inertia ixx=\"0.1\" ixy=\"0\" ixz=\"0\" iyy=\"0.1\" iyz=\"0\" izz=\"0.1\"/></inertial>" +
          extra + "</link>\n";
+}
+
+// Runs the loopsim executable with `args`; stdout, stderr and the exit status.
+struct CliRun {
+  int status = -1;
+  std::string out, err;
+};
+
+inline CliRun run_cli(const std::string& args) {
+  const auto err_path = std::filesystem::temp_directory_path() / ("loopsim_cli_" + std::to_string(::getpid()) + ".err");
+  const std::string cmd = std::string(LOOPSIM_EXE) + " " + args + " 2>" + err_path.string();
+  CliRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int st = ::pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  std::ifstream e(err_path);
+  r.err.assign(std::istreambuf_iterator<char>(e), {});
+  std::filesystem::remove(err_path);
+  return r;
 }
 
 }  // namespace loopsim::test

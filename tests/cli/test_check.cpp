@@ -12,26 +12,8 @@
 namespace loopsim {
 namespace {
 
-struct CliRun {
-  int status = -1;
-  std::string out, err;
-};
-
-CliRun run_cli(const std::string& args) {
-  const auto err_path = std::filesystem::temp_directory_path() / ("loopsim_cli_" + std::to_string(::getpid()) + ".err");
-  const std::string cmd = std::string(LOOPSIM_EXE) + " " + args + " 2>" + err_path.string();
-  CliRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int st = ::pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  std::ifstream e(err_path);
-  r.err.assign(std::istreambuf_iterator<char>(e), {});
-  std::filesystem::remove(err_path);
-  return r;
-}
+using test::CliRun;
+using test::run_cli;
 
 TEST(Check, PrintsTheTableOneReport) {
   const CliRun r = run_cli("check " + test::models("examples/four_bar.urdf"));
