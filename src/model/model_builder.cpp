@@ -100,8 +100,6 @@ class Builder {
   std::vector<Transform> X_TL_;             // link frame in its weld-group top link's frame
   std::vector<int> top_of_;                 // weld-group top link of each link
 
-  SourceLocation at(const SourceLocation& w) const { return w; }
-
   int link_or_throw(const std::string& name, const SourceLocation& where, const std::string& what) {
     auto it = link_index_.find(name);
     if (it == link_index_.end())

@@ -159,7 +159,8 @@ double assemble_velocities(const Model& model, const VecX& q, const std::vector<
     if (j.body_s != kGround) A.block<1, 6>(row, 6 * j.body_s) += gs;
     b(row) = rates[k].value;
   }
-  // Minimum kinetic-energy norm: v = M^{-1/2} w with w the minimum-norm solution of A M^{-1/2} w = b.
+  // Least kinetic energy with the diagonal of M: v = D^{-1/2} w, w the minimum-norm solution of
+  // A D^{-1/2} w = b (exact for principal-axis inertias; any J' gives a consistent v all the same).
   VecX s(n);
   for (int i = 0; i < model.nb(); ++i) {
     const Body& body = model.bodies[i];

@@ -44,7 +44,7 @@ double characteristic_length(const Model& model);
 AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOptions& options = {},
                                   const std::vector<CoordinateTarget>& hold = {});
 
-// Consistent velocities: the v closest to zero in the kinetic-energy norm with Φ_q v = 0 and the
+// Consistent velocities: the v closest to zero in the (diagonal) kinetic-energy norm with Φ_q v = 0 and the
 // given joint rates (minimum-norm least squares through a complete orthogonal decomposition, so
 // redundant rows are harmless). Returns max |residual| of those rows (non-zero when the given rates
 // contradict the constraints).
