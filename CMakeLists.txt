@@ -11,6 +11,7 @@ endif()
 
 option(LOOPSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(LOOPSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(LOOPSIM_BUILD_BENCHMARKS "Build the Google Benchmark executables (tools/bench)" ON)
 set(LOOPSIM_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "Folder with the paper, external URDF files and reference data (tests that need it are skipped when absent)")
 

@@ -11,14 +11,14 @@ set_target_properties(loopsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY
 
 # Benchmarks (Google Benchmark): tools/bench runs them and prints the README's table.
 find_package(benchmark QUIET)
-if(benchmark_FOUND)
+if(benchmark_FOUND AND LOOPSIM_BUILD_BENCHMARKS)
   add_executable(loopsim_bench bench/bench_solver.cpp)
   target_link_libraries(loopsim_bench PRIVATE loopsim::core benchmark::benchmark)
   set_target_properties(loopsim_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 endif()
 
 # Renderer benchmarks: ms per frame by stage (draw, readback, PNG encoding).
-if(benchmark_FOUND)
+if(benchmark_FOUND AND LOOPSIM_BUILD_BENCHMARKS)
   add_executable(loopsim_bench_render bench/bench_render.cpp)
   target_link_libraries(loopsim_bench_render PRIVATE loopsim::render PkgConfig::OSMESA benchmark::benchmark)
   target_compile_definitions(loopsim_bench_render PRIVATE LOOPSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
