@@ -214,7 +214,7 @@ TEST(Tolerance, AdaptiveErrorsFollowTheTolerance) {
   }
 }
 
-// The brief's accuracy check: 1e-9 relative with rtol = atol = 1e-11, on ten periods of the
+// Accuracy check: 1e-9 relative with rtol = atol = 1e-11, on ten periods of the
 // oscillator (where the error accumulates over ~2300 steps).
 TEST(Dopri5, ReproducesTheOscillatorTo1e9) {
   const Problem p = harmonic();
@@ -248,7 +248,7 @@ TEST(Rejection, HappensAndIsCountedOnAFastTransient) {
 
 // Stiff: Prothero–Robinson with h = 0.01 has hλ = 1e4. The L-stable SDIRK damps everything off
 // the solution and follows sin t; its error is about (local error of the smooth part)/(hλ), far
-// below the brief's 1e-4. RK4's amplification factor at z = −1e4 is ≈ z⁴/24 ≈ 4e14 per step, so
+// below the required 1e-4. RK4's amplification factor at z = −1e4 is ≈ z⁴/24 ≈ 4e14 per step, so
 // within the 100 steps |y| exceeds 1e100 or overflows (IntegrationError for non-finite values).
 TEST(Stiff, ImplicitIsStableWhereRk4BlowsUp) {
   const OdeSystem sys = prothero_robinson();
