@@ -168,8 +168,8 @@ TEST(Protocol, ASliverBelowHMinIsHonoured) {
 
 // Orders from the global error at T over three halvings of h, on both problems. The step ranges
 // keep every error in the asymptotic range (each halving's log2 ratio is within 0.15 of p) and
-// far above rounding and Newton noise, so the fitted slope must lie within ±0.2 of the order (the
-// brief's 3.8–4.2 for order 4). implicit runs with rtol = atol = 1e-12, since its Newton tolerance
+// far above rounding and Newton noise, so the fitted slope must lie within ±0.2 of the order (3.8–4.2
+// for order 4). implicit runs with rtol = atol = 1e-12, since its Newton tolerance
 // scales with them: at the default 1e-8 the iteration error visibly shifts the smallest riccati
 // error (N = 800: 4.4e-10 instead of 2.5e-10).
 // abm is adaptive; its steps are made effectively fixed: h_limit = T/N bounds them, a loose
