@@ -17,11 +17,8 @@ Transform joint_motion(JointType type, const Vec3& axis, double value) {
 }
 
 VecX forward_kinematics(const Model& model, const std::map<std::string, double>& joint_values) {
-  for (const auto& [name, value] : joint_values) {
-    bool found = false;
-    for (const auto& j : model.tree_joints) found = found || j.name == name;
-    if (!found) throw std::invalid_argument("unknown tree joint '" + name + "'");
-  }
+  for (const auto& [name, value] : joint_values)
+    if (model.find_tree_joint(name) < 0) throw std::invalid_argument("unknown tree joint '" + name + "'");
   std::vector<Transform> X_WL(model.links.size());
   X_WL[model.root_link] = Transform::identity();
   for (int k : model.tree_order) {

@@ -16,6 +16,12 @@ int Model::find_joint(const std::string& n) const {
   return -1;
 }
 
+int Model::find_tree_joint(const std::string& n) const {
+  for (size_t i = 0; i < tree_joints.size(); ++i)
+    if (tree_joints[i].name == n) return static_cast<int>(i);
+  return -1;
+}
+
 int Model::find_body(const std::string& n) const {
   for (size_t i = 0; i < bodies.size(); ++i)
     if (bodies[i].name == n) return static_cast<int>(i);

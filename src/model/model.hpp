@@ -141,6 +141,7 @@ class Model {
 
   int find_link(const std::string& name) const;
   int find_joint(const std::string& name) const;   // in `joints`
+  int find_tree_joint(const std::string& name) const;  // in `tree_joints` (fixed ones included)
   int find_body(const std::string& name) const;
 };
 

@@ -56,9 +56,7 @@ Simulation::Simulation(const Model& model, const Scene& scene)
   projection_.tolerance = scene.solver.projection_tolerance;
   projection_.max_iterations = scene.solver.max_projection_iterations;
   for (const auto& [name, init] : scene.initial) {
-    bool tree = false;
-    for (const auto& j : model.tree_joints) tree = tree || j.name == name;
-    if (!tree && model.find_joint(name) < 0)
+    if (model.find_tree_joint(name) < 0 && model.find_joint(name) < 0)
       throw InputError(init.where, "initial value for unknown joint '" + name + "' (not a joint or loop of " + model.file + ")");
   }
   for (const auto& name : scene.hold) {
@@ -80,11 +78,8 @@ double Simulation::energy(const State& s) const {
 
 State Simulation::initial_state() {
   std::map<std::string, double> positions;
-  for (const auto& [name, init] : scene_.initial) {
-    bool tree = false;
-    for (const auto& j : model_.tree_joints) tree = tree || j.name == name;
-    if (tree && init.position) positions[name] = *init.position;
-  }
+  for (const auto& [name, init] : scene_.initial)
+    if (model_.find_tree_joint(name) >= 0 && init.position) positions[name] = *init.position;
   State s;
   s.q = forward_kinematics(model_, positions);
   std::vector<CoordinateTarget> hold;

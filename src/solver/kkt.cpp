@@ -247,7 +247,10 @@ void KktSolver::solve(const VecX& a, const VecX& b, VecX& x, VecX& y) {
   // Iterative refinement against the unregularized system. Each step shrinks the O(δ) bias by
   // about δ/σ_min(Φ_q M⁻¹ Φ_qᵀ), which is small for a compact mechanism (one step suffices) but
   // not for long chains (σ_min falls like 1/N²); stop when the residual no longer halves.
-  VecX top, bottom, dx, dy;
+  VecX& top = top_;
+  VecX& bottom = bottom_;
+  VecX& dx = dx_;
+  VecX& dy = dy_;
   double previous = std::numeric_limits<double>::infinity();
   for (int k = 0; k < 10; ++k) {
     multiply_unregularized(x, y, top, bottom);

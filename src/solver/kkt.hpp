@@ -79,7 +79,7 @@ class KktSolver {
   double delta_ = 0.0, rho_ = 0.0;
   long factorizations_ = 0;
   long refinements_ = 0;
-  VecX rhs_, sol_, res_, b_masked_;
+  VecX rhs_, sol_, b_masked_, top_, bottom_, dx_, dy_;  // scratch of solve(): no allocation per call
   std::vector<char> active_;
   std::vector<int> k_row_;                         // augmented: row of each Φ_q value
 

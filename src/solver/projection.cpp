@@ -30,6 +30,19 @@ void mask(VecX& r, const std::vector<char>& active) {
     if (!active[i]) r(i) = 0.0;
 }
 
+// The stopping test of both iterations, on the residual r (Φ or Φ̇) of the current iterate:
+// converged (π ≤ tolerance), stagnated, out of iterations, or not finite. Records π.
+bool stop(VecX& r, const std::vector<char>& active, const ProjectionOptions& options, std::vector<double>& recent,
+          ProjectionResult& res) {
+  mask(r, active);
+  res.violation = violation(r, &res.worst_row);
+  if (options.record_history) res.history.push_back(res.violation);
+  if ((res.converged = res.violation <= options.tolerance)) return true;
+  recent.push_back(res.violation);
+  if ((res.stagnated = stalled(recent))) return true;
+  return res.iterations >= options.max_iterations || !std::isfinite(res.violation);
+}
+
 void multiply_M(const Model& model, const VecX& x, VecX& out) {
   out.resize(x.size());
   for (int b = 0; b < model.nb(); ++b) {
@@ -63,16 +76,7 @@ ProjectionResult project_positions(const Model& model, VecX& q, KktSolver& kkt, 
   std::vector<double> recent;
   for (;;) {
     evaluate_constraints(model, q, ws.constraints, ws.phi, &ws.J);
-    mask(ws.phi, kkt.active_rows());
-    res.violation = violation(ws.phi, &res.worst_row);
-    if (options.record_history) res.history.push_back(res.violation);
-    if (res.violation <= options.tolerance) {
-      res.converged = true;
-      return res;
-    }
-    recent.push_back(res.violation);
-    if ((res.stagnated = stalled(recent))) return res;
-    if (res.iterations >= options.max_iterations || !std::isfinite(res.violation)) return res;
+    if (stop(ws.phi, kkt.active_rows(), options, recent, res)) return res;
     kkt.factorize(ws.J);
     multiply_M(model, position_difference(q, q0), top);
     if (options.method == ProjectionMethod::Lp) top.noalias() += ws.J.transpose() * lambda;  // Eq. 17-a
@@ -94,16 +98,7 @@ ProjectionResult project_velocities(const Model& model, const VecX& q, VecX& v, 
   std::vector<double> recent;
   for (;;) {
     phidot.noalias() = ws.J * v;
-    mask(phidot, kkt.active_rows());
-    res.violation = violation(phidot, &res.worst_row);
-    if (options.record_history) res.history.push_back(res.violation);
-    if (res.violation <= options.tolerance) {
-      res.converged = true;
-      return res;
-    }
-    recent.push_back(res.violation);
-    if ((res.stagnated = stalled(recent))) return res;
-    if (res.iterations >= options.max_iterations || !std::isfinite(res.violation)) return res;
+    if (stop(phidot, kkt.active_rows(), options, recent, res)) return res;
     multiply_M(model, v - v0, top);
     if (options.method == ProjectionMethod::Lp) top.noalias() += ws.J.transpose() * lambda;  // Eq. 21-a
     kkt.solve(-top, -phidot, dv, y);
