@@ -16,7 +16,16 @@ add_library(loopsim_core
   solver/projection.cpp
   solver/dynamics.cpp
   dynamics/effects.cpp
+  dynamics/spring_dampers.cpp
+  dynamics/bump_stops.cpp
+  dynamics/antiroll_bars.cpp
+  dynamics/tires.cpp
+  dynamics/vehicle_control.cpp
+  solver/equilibrium.cpp
+  dynamics/tire_models.cpp
+  dynamics/iso7401.cpp
   sim/simulation.cpp
+  sim/vehicle_channels.cpp
   io/csv_outputs.cpp
 )
 add_library(loopsim::core ALIAS loopsim_core)

@@ -99,7 +99,12 @@ RowSparse make_constraint_jacobian(const Model& model) {
 }
 
 ConstraintWorkspace::ConstraintWorkspace(const Model& model)
-    : angle_reference(model.joints.size(), std::numeric_limits<double>::quiet_NaN()) {}
+    : angle_reference(model.joints.size(), std::numeric_limits<double>::quiet_NaN()), drivers(model.drivers.size()) {}
+
+void evaluate_velocity_rhs(const Model& model, const ConstraintWorkspace& ws, VecX& nu) {
+  nu.setZero(model.ncn());
+  for (size_t d = 0; d < model.drivers.size(); ++d) nu(model.drivers[d].row) = ws.drivers[d].rate;
+}
 
 double joint_coordinate(const Model& model, int joint, const VecX& q, double reference, Row6* g_p, Row6* g_s) {
   const Joint& j = model.joints[joint];
@@ -186,6 +191,12 @@ void evaluate_gamma(const Model& model, const VecX& q, const VecX& v, Constraint
       gamma(r) = -(f.accel_extra - c.ratio * l.accel_extra);
       continue;
     }
+    if (t.kind == PrimitiveKind::Driver) {
+      const Driver& d = model.drivers[t.owner];
+      const auto c = joint_coordinate_rates(model, d.joint, q, v, ws.angle_reference[d.joint]);
+      gamma(r) = -c.accel_extra + ws.drivers[t.owner].accel;
+      continue;
+    }
     const BodyMotion Mi = motion_of(q, v, t.bodies[0]), Mj = motion_of(q, v, t.bodies[1]);
     switch (t.kind) {
       case PrimitiveKind::Point: {
@@ -204,6 +215,7 @@ void evaluate_gamma(const Model& model, const VecX& q, const VecX& v, Constraint
         break;
       }
       case PrimitiveKind::Coordinate:
+      case PrimitiveKind::Driver:
         break;
     }
   }
@@ -226,6 +238,16 @@ void evaluate_constraints(const Model& model, const VecX& q, ConstraintWorkspace
       add(jac, r, t.slots[1], -c.ratio * gl_s);
       add(jac, r, t.slots[2], gf_p);
       add(jac, r, t.slots[3], gf_s);
+      continue;
+    }
+    if (t.kind == PrimitiveKind::Driver) {
+      const Driver& d = model.drivers[t.owner];
+      Row6 g_p, g_s;
+      const double qj = joint_coordinate(model, d.joint, q, ws.angle_reference[d.joint], &g_p, &g_s);
+      if (model.joints[d.joint].type != JointType::Prismatic) ws.angle_reference[d.joint] = qj;
+      phi(r) = qj - ws.drivers[t.owner].value;
+      add(jac, r, t.slots[0], g_p);
+      add(jac, r, t.slots[1], g_s);
       continue;
     }
     const BodyFrame Fi = frame_of(q, t.bodies[0]), Fj = frame_of(q, t.bodies[1]);
@@ -273,6 +295,7 @@ void evaluate_constraints(const Model& model, const VecX& q, ConstraintWorkspace
         break;
       }
       case PrimitiveKind::Coordinate:
+      case PrimitiveKind::Driver:
         break;
     }
   }

@@ -29,22 +29,35 @@ using RowSparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 // Φ_q (ncn × 6·nb) with the model's pattern and zero values.
 RowSparse make_constraint_jacobian(const Model& model);
 
+// The prescribed motion f(t), ḟ(t), f̈(t) of one driver row at the time of evaluation.
+struct DriverMotion {
+  double value = 0.0, rate = 0.0, accel = 0.0;
+};
+
 // Scratch for evaluation: joint-angle references that unwrap revolute coordinates across ±π
-// (coupling rows of joints that turn more than half a revolution).
+// (coupling rows of joints that turn more than half a revolution), and the drivers' motion at the
+// current time (set by set_driver_motion, effects.hpp; zero — the joint held at its zero — until).
 struct ConstraintWorkspace {
   std::vector<double> angle_reference;  // per joint; NaN until first evaluated
+  std::vector<DriverMotion> drivers;    // per Model::drivers
   explicit ConstraintWorkspace(const Model& model);
 };
 
-// Φ(q) into phi (ncn); Φ_q into jac when given (jac must come from make_constraint_jacobian).
+// Φ(q, t) into phi (ncn); Φ_q into jac when given (jac must come from make_constraint_jacobian).
+// Driver rows are q(joint) − f(t), with f from ws.drivers.
 void evaluate_constraints(const Model& model, const VecX& q, ConstraintWorkspace& ws, VecX& phi, RowSparse* jac);
+
+// ν = −Φ_t (ncn): the right-hand side of the velocity equations Φ_q v = ν; ḟ(t) on driver rows,
+// zero on the scleronomic ones.
+void evaluate_velocity_rhs(const Model& model, const ConstraintWorkspace& ws, VecX& nu);
 
 // γ (ncn) of Eq. 23: Φ_q v̇ = γ, γ = −(d/dt Φ_q) v for the scleronomic rows here. For a body
 // point P = r + A s and vector u = A a moving with (ṙ, ω'), ω = A ω' in the world:
 //   Ṗ = ṙ + ω × (A s),  u̇ = ω × u,   and the velocity-only parts of P̈ and ü are ω × (ω × A s)
 //   and ω × (ω × u). Each primitive's γ is minus the velocity-only part of its second derivative:
 //   point −(ω_j×(ω_j×A_j s_j) − ω_i×(ω_i×A_i s_i)), dot-1 −(ü_i,e·u_j + 2 u̇_i·u̇_j + u_i·ü_j,e),
-//   dot-2 −(ü_i,e·d + 2 u̇_i·ḋ + u_i·d̈_e), distance −(ḋ·ḋ + d·d̈_e)/L, coordinate −q̈_e.
+//   dot-2 −(ü_i,e·d + 2 u̇_i·ḋ + u_i·d̈_e), distance −(ḋ·ḋ + d·d̈_e)/L, coordinate −q̈_e, and
+//   driver −q̈_e + f̈(t) (rheonomic: Φ_q v̇ = −(Φ_q v)_q v − Φ_tt, with Φ_qt = 0 for q − f(t)).
 void evaluate_gamma(const Model& model, const VecX& q, const VecX& v, ConstraintWorkspace& ws, VecX& gamma);
 
 // Rate and velocity-only acceleration part of a joint's scalar coordinate: q̇ = g·v and

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <limits>
 
+#include "dynamics/body_points.hpp"
 #include "dynamics/constraints.hpp"
+#include "dynamics/force_elements.hpp"
+#include "dynamics/kinematics.hpp"
 #include "model/state.hpp"
 
 namespace loopsim {
@@ -26,7 +29,10 @@ Effects make_effects(const Model& model, const Scene& scene) {
       if (name == "springs" || name == "dampers") return !model.spring_dampers.empty();
       if (name == "joint_damping")
         return std::any_of(model.joints.begin(), model.joints.end(), [](const Joint& j) { return j.damping > 0.0; });
-      return false;
+      if (name == "bumpstops") return !model.bump_stops.empty();
+      if (name == "antiroll") return !model.antiroll_bars.empty();
+      if (name == "tires") return !model.tires.empty();
+      return false;  // scene-side effects need their settings: named explicitly
     }
     return std::find(scene.effects->begin(), scene.effects->end(), name) != scene.effects->end();
   };
@@ -35,6 +41,12 @@ Effects make_effects(const Model& model, const Scene& scene) {
   e.springs = listed("springs");
   e.dampers = listed("dampers");
   e.joint_damping = listed("joint_damping");
+  e.bumpstops = listed("bumpstops");
+  e.antiroll = listed("antiroll");
+  if (e.antiroll) {
+    const VecX q0 = forward_kinematics(model, {});
+    for (const AntiRollBar& bar : model.antiroll_bars) e.antiroll_offsets.push_back(antiroll_height_difference(bar, q0));
+  }
   if (e.joint_damping)
     for (size_t j = 0; j < model.joints.size(); ++j)
       if (model.joints[j].damping > 0.0 && has_scalar_coordinate(model.joints[j].type)) e.damped_joints.push_back(static_cast<int>(j));
@@ -49,40 +61,60 @@ Effects make_effects(const Model& model, const Scene& scene) {
     load.table = l.table;
     e.loads.push_back(std::move(load));
   }
+  if (listed("tires")) {
+    if (model.tires.empty()) throw InputError(scene.effects_where, "effect 'tires' is named but " + model.file + " has no <tire>");
+    e.tires = make_tire_set(model, scene.tires);
+  }
+  e.steering = listed("steering");
+  if (e.steering && !scene.steering)
+    throw InputError(scene.effects_where, "effect 'steering' is named but the scene has no 'steering' block");
+  e.drivers = make_driver_profiles(model, scene, e.steering);
+  if (listed("speed_control")) {
+    if (!scene.speed_control)
+      throw InputError(scene.effects_where, "effect 'speed_control' is named but the scene has no 'speed_control' block");
+    const SpeedControlSettings& sc = *scene.speed_control;
+    SpeedController c;
+    c.chassis = make_chassis_ref(model, scene, sc.where, "speed_control");
+    c.speed = sc.speed;
+    c.kp = sc.kp;
+    c.ki = sc.ki;
+    for (const Body& b : model.bodies) c.total_mass += b.mass;
+    for (const auto& name : sc.driven) {
+      const auto it = std::find_if(model.tires.begin(), model.tires.end(), [&](const Tire& t) { return t.name == name; });
+      if (it == model.tires.end()) throw InputError(sc.where, "speed_control.driven names unknown tire '" + name + "'");
+      if (!e.tires) throw InputError(sc.where, "speed_control.driven needs the 'tires' effect");
+      c.driven.push_back(static_cast<int>(it - model.tires.begin()));
+    }
+    e.speed_control = c;
+  }
+  if (listed("aero")) {
+    if (!scene.aero) throw InputError(scene.effects_where, "effect 'aero' is named but the scene has no 'aero' block");
+    e.aero = AeroDrag{make_chassis_ref(model, scene, scene.aero->where, "aero"), 0.5 * scene.aero->density * scene.aero->cd_area};
+  }
   return e;
 }
 
-namespace {
-
-using Row6 = Eigen::Matrix<double, 1, 6>;
-
-void add_body(VecX& Q, int b, const Row6& g, double F) {
-  if (b != kGround) Q.segment<6>(6 * b) += F * g.transpose();
+void set_driver_motion(const Effects& effects, double t, ConstraintWorkspace& ws) {
+  for (size_t d = 0; d < effects.drivers.size(); ++d) ws.drivers[d] = effects.drivers[d].at(t);
 }
 
-// World point r + A s of body b, its velocity, and the Jacobian blocks w.r.t. (δr, δθ).
-struct PointState {
-  Vec3 p = Vec3::Zero(), v = Vec3::Zero();
-  Eigen::Matrix<double, 3, 6> J = Eigen::Matrix<double, 3, 6>::Zero();
-};
-
-PointState point_state(const VecX& q, const VecX& v, int b, const Vec3& s) {
-  PointState out;
-  if (b == kGround) {
-    out.p = s;
-    return out;
-  }
-  const Transform X = body_pose(q, b);
-  out.p = X * s;
-  out.J.leftCols<3>().setIdentity();
-  out.J.rightCols<3>() = -X.R * skew(s);
-  out.v = out.J * v.segment<6>(6 * b);
-  return out;
+std::vector<double> tire_drive_forces(const Model& model, const Effects& effects, const VecX& q, const VecX& v, const VecX& z) {
+  std::vector<double> drive;
+  if (!effects.tires || !effects.speed_control || effects.speed_control->driven.empty()) return drive;
+  drive.assign(model.tires.size(), 0.0);
+  const SpeedController& c = *effects.speed_control;
+  const double F = c.force(q, v, z(0)) / static_cast<double>(c.driven.size());
+  for (int k : c.driven) drive[k] = F;
+  return drive;
 }
 
-}  // namespace
+void aux_derivative(const Effects& effects, const VecX& q, const VecX& v, VecX& zdot) {
+  zdot.resize(effects.aux_size());
+  if (effects.speed_control) zdot(0) = effects.speed_control->error(q, v);
+}
 
-void generalized_forces(const Model& model, const Effects& effects, double t, const VecX& q, const VecX& v, VecX& Q) {
+void generalized_forces(const Model& model, const Effects& effects, double t, const VecX& q, const VecX& v, const VecX& z,
+                        VecX& Q) {
   Q.setZero(model.ngc());
   for (int b = 0; b < model.nb(); ++b) {
     const Body& body = model.bodies[b];
@@ -90,20 +122,19 @@ void generalized_forces(const Model& model, const Effects& effects, double t, co
     Q.segment<3>(6 * b + 3) = -w.cross(body.inertia * w);
     if (effects.gravity) Q.segment<3>(6 * b) = body.mass * effects.g;
   }
-  if (effects.springs || effects.dampers) {
-    for (const SpringDamper& sd : model.spring_dampers) {
-      const PointState a = point_state(q, v, sd.body_i, sd.s_i), c = point_state(q, v, sd.body_j, sd.s_j);
-      const Vec3 d = c.p - a.p;
-      const double len = d.norm();
-      if (len < 1e-12) continue;  // coincident points: the direction is undefined, so is the force
-      const Vec3 u = d / len;
-      double tension = 0.0;
-      if (effects.springs) tension += sd.stiffness * (len - sd.free_length);
-      if (effects.dampers) tension += sd.damping * u.dot(c.v - a.v);
-      // ℓ = |d|, ∂ℓ/∂x = uᵀ (J_c − J_a): a tension pulls the points together (force −tension along ℓ).
-      add_body(Q, sd.body_i, -u.transpose() * a.J, -tension);
-      add_body(Q, sd.body_j, u.transpose() * c.J, -tension);
-    }
+  if (effects.springs || effects.dampers) add_spring_damper_forces(model, effects.springs, effects.dampers, q, v, Q);
+  if (effects.bumpstops) add_bump_stop_forces(model, q, Q);
+  if (effects.antiroll) add_antiroll_forces(model, effects.antiroll_offsets, q, Q);
+  if (effects.tires) add_tire_forces(model, *effects.tires, q, v, tire_drive_forces(model, effects, q, v, z), Q);
+  if (effects.speed_control && effects.speed_control->driven.empty()) {
+    const SpeedController& c = *effects.speed_control;
+    const Vec3 F = c.force(q, v, z(0)) * chassis_heading(c.chassis, q);
+    add_world_force(q, Q, c.chassis.body, body_position(q, c.chassis.body), F);
+  }
+  if (effects.aero) {
+    const Vec3 V = v.segment<3>(6 * effects.aero->chassis.body);
+    const int b = effects.aero->chassis.body;
+    add_world_force(q, Q, b, body_position(q, b), -effects.aero->coefficient * V.norm() * V);
   }
   const double nan = std::numeric_limits<double>::quiet_NaN();
   auto joint_force = [&](int j, double F) {
@@ -130,13 +161,10 @@ double potential_energy(const Model& model, const Effects& effects, const VecX& 
   double V = 0.0;
   if (effects.gravity)
     for (int b = 0; b < model.nb(); ++b) V -= model.bodies[b].mass * effects.g.dot(body_position(q, b));
-  if (effects.springs) {
-    const VecX v0 = VecX::Zero(model.ngc());
-    for (const SpringDamper& sd : model.spring_dampers) {
-      const double len = (point_state(q, v0, sd.body_j, sd.s_j).p - point_state(q, v0, sd.body_i, sd.s_i).p).norm();
-      V += 0.5 * sd.stiffness * (len - sd.free_length) * (len - sd.free_length);
-    }
-  }
+  if (effects.springs) V += spring_potential(model, q);
+  if (effects.bumpstops) V += bump_stop_potential(model, q);
+  if (effects.antiroll) V += antiroll_potential(model, effects.antiroll_offsets, q);
+  if (effects.tires) V += tire_potential(model, *effects.tires, q);
   return V;
 }
 

@@ -9,9 +9,13 @@
 // the spring length ℓ for spring-dampers (with F = −tension).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "dynamics/constraints.hpp"
+#include "dynamics/tires.hpp"
+#include "dynamics/vehicle_control.hpp"
 #include "model/model.hpp"
 #include "model/scene.hpp"
 
@@ -30,21 +34,44 @@ struct Effects {
   bool springs = false;          // stiffness of the model's spring-dampers
   bool dampers = false;          // damping of the model's spring-dampers
   bool joint_damping = false;    // <dynamics damping> of joints
+  bool bumpstops = false;        // the model's <bump_stop>s
+  bool antiroll = false;         // the model's <antiroll_bar>s
+  std::vector<double> antiroll_offsets;  // h_L − h_R of each bar at the zero pose (its unloaded state)
   std::vector<JointLoad> loads;  // scene loads act whenever listed
   std::vector<int> damped_joints;
+  std::optional<TireSet> tires;  // tires
+  bool steering = false;         // steering (drives the rack's <driver>)
+  std::vector<DriverProfile> drivers;  // per Model::drivers (held at zero unless steered)
+  std::optional<SpeedController> speed_control;  // speed_control: one auxiliary state (∫e dt)
+  std::optional<AeroDrag> aero;  // aero
 
-  // Energy is conserved when only gravity and springs act.
-  bool conservative() const { return !dampers && !joint_damping && loads.empty(); }
+  // Auxiliary states integrated beside (q, v): the speed controller's integral.
+  int aux_size() const { return speed_control ? 1 : 0; }
+  // Energy is conserved when only gravity and (bump-stop, anti-roll) springs act.
+  bool conservative() const {
+    return !dampers && !joint_damping && loads.empty() && !tires && !steering && !speed_control && !aero;
+  }
 };
 
-// Throws InputError at the scene line for a load on an unknown joint or one without a coordinate.
+// Throws InputError at the scene line for a load on an unknown joint or one without a coordinate,
+// and for an effect named without what it needs (steering without a `steering` block, ...).
 Effects make_effects(const Model& model, const Scene& scene);
 
-// Q (6·nb) at (t, q, v): gyroscopic terms always, then the active effects.
-void generalized_forces(const Model& model, const Effects& effects, double t, const VecX& q, const VecX& v, VecX& Q);
+// The drivers' motion at t into ws (before evaluating Φ, Φ_q v = ν or γ at t).
+void set_driver_motion(const Effects& effects, double t, ConstraintWorkspace& ws);
+
+// Q (6·nb) at (t, q, v, z) (z: the auxiliary states, aux_size()): gyroscopic terms always, then
+// the active effects.
+void generalized_forces(const Model& model, const Effects& effects, double t, const VecX& q, const VecX& v, const VecX& z,
+                        VecX& Q);
+// ż of the auxiliary states.
+void aux_derivative(const Effects& effects, const VecX& q, const VecX& v, VecX& zdot);
+// The drive force on each tyre (empty without speed control or tyres).
+std::vector<double> tire_drive_forces(const Model& model, const Effects& effects, const VecX& q, const VecX& v, const VecX& z);
 
 double kinetic_energy(const Model& model, const VecX& v);
-// Gravity and spring potential of the active effects (zero of gravity at the world origin).
+// Gravity, spring, bump-stop, anti-roll and tyre-spring potential of the active effects (zero of
+// gravity at the world origin).
 double potential_energy(const Model& model, const Effects& effects, const VecX& q);
 
 }  // namespace loopsim

@@ -43,7 +43,7 @@ BodiesCsv::BodiesCsv(const Model& model, const OutputSettings& out, const std::s
   csv_.header(cols);
 }
 
-void BodiesCsv::sample(double t, const VecX& q, const VecX&) {
+void BodiesCsv::sample(double t, const VecX& q, const VecX&, const VecX&) {
   row_.assign(1, t);
   for (int l : links_) {
     const Link& link = model_.links[l];
@@ -71,7 +71,7 @@ JointsCsv::JointsCsv(const Model& model, const OutputSettings& out, const std::s
   csv_.header(cols);
 }
 
-void JointsCsv::sample(double t, const VecX& q, const VecX& v) {
+void JointsCsv::sample(double t, const VecX& q, const VecX& v, const VecX&) {
   row_.assign(1, t);
   for (size_t k = 0; k < joints_.size(); ++k) {
     const CoordinateRates r = joint_coordinate_rates(model_, joints_[k], q, v, reference_[k]);
@@ -92,7 +92,7 @@ PointsCsv::PointsCsv(const Model& model, const OutputSettings& out, const std::s
   csv_.header(cols);
 }
 
-void PointsCsv::sample(double t, const VecX& q, const VecX& v) {
+void PointsCsv::sample(double t, const VecX& q, const VecX& v, const VecX&) {
   row_.assign(1, t);
   for (const Point& p : points_) {
     Vec3 x = p.s, xd = Vec3::Zero();

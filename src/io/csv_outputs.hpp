@@ -31,7 +31,7 @@ class CsvFile {
 class BodiesCsv : public OutputSink {
  public:
   BodiesCsv(const Model& model, const OutputSettings& out, const std::string& path);
-  void sample(double t, const VecX& q, const VecX& v) override;
+  void sample(double t, const VecX& q, const VecX& v, const VecX& z) override;
 
  private:
   const Model& model_;
@@ -43,7 +43,7 @@ class BodiesCsv : public OutputSink {
 class JointsCsv : public OutputSink {
  public:
   JointsCsv(const Model& model, const OutputSettings& out, const std::string& path);
-  void sample(double t, const VecX& q, const VecX& v) override;
+  void sample(double t, const VecX& q, const VecX& v, const VecX& z) override;
 
  private:
   const Model& model_;
@@ -56,7 +56,7 @@ class JointsCsv : public OutputSink {
 class PointsCsv : public OutputSink {
  public:
   PointsCsv(const Model& model, const OutputSettings& out, const std::string& path);
-  void sample(double t, const VecX& q, const VecX& v) override;
+  void sample(double t, const VecX& q, const VecX& v, const VecX& z) override;
 
  private:
   const Model& model_;

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <array>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -79,6 +80,48 @@ struct SpringDamper {
   int body_i = kGround, body_j = kGround;
   Vec3 s_i = Vec3::Zero(), s_j = Vec3::Zero();  // attachment points in the body frames
   double stiffness = 0.0, damping = 0.0, free_length = 0.0;
+  double degressivity = 0.0;        // s/m (0: linear damping)
+};
+
+// A linear end stop between two body points (bumpstops effect).
+struct BumpStop {
+  std::string name;
+  SourceLocation where;
+  int body_i = kGround, body_j = kGround;
+  Vec3 s_i = Vec3::Zero(), s_j = Vec3::Zero();
+  double stiffness = 0.0, min_length = 0.0, max_length = 0.0;
+};
+
+// An anti-roll bar force pair (antiroll effect); heights along the frame body's axis `up`.
+struct AntiRollBar {
+  std::string name;
+  SourceLocation where;
+  int frame = kGround, left = kGround, right = kGround;   // bodies
+  Vec3 up = Vec3::UnitZ();          // the frame link's z axis, in the frame body's axes
+  Vec3 o = Vec3::Zero();            // the frame link's origin, in the frame body's frame
+  Vec3 s_L = Vec3::Zero(), s_R = Vec3::Zero();  // points in the left / right body frames
+  double stiffness = 0.0;           // N/m
+};
+
+// A tyre (tires effect): the wheel disc in its body's frame, and the parameter groups as written.
+struct Tire {
+  std::string name;
+  SourceLocation where;
+  int body = kGround;
+  std::string link;
+  Vec3 center = Vec3::Zero();       // wheel centre, body frame
+  Vec3 axis = Vec3::UnitY();        // unit spin axis, body axes
+  double radius = 0.0, width = 0.0;
+  std::map<std::string, std::map<std::string, double>> groups;
+  std::map<std::string, SourceLocation> group_where;
+};
+
+// A rheonomic driver row q(joint) − f(t) = 0 (DESIGN.md §3); f comes from the scene.
+struct Driver {
+  std::string name;
+  SourceLocation where;
+  int joint = -1;                   // index into Model::joints (scalar coordinate)
+  int row = 0;
 };
 
 // A weld of a fixed tree joint: no rows, kept for the report.
@@ -93,6 +136,7 @@ enum class PrimitiveKind {
   Dot2,        // 1 row:  (A_i a_i)·d_ij = 0, d_ij = r_j + A_j s_j − r_i − A_i s_i
   Distance,    // 1 row:  (d_ij·d_ij − L²) / (2L) = 0
   Coordinate,  // 1 row:  q(follower) − ratio·q(leader) − offset = 0
+  Driver,      // 1 row:  q(joint) − f(t) = 0 (rheonomic; f from the scene)
 };
 
 // One primitive instance. Bodies i and j are bodies[0] and bodies[1]; a Coordinate term lists
@@ -125,6 +169,10 @@ class Model {
   std::vector<Coupling> couplings;
   std::vector<MergedJoint> merged;
   std::vector<SpringDamper> spring_dampers;
+  std::vector<BumpStop> bump_stops;
+  std::vector<AntiRollBar> antiroll_bars;
+  std::vector<Tire> tires;
+  std::vector<Driver> drivers;
   std::vector<ConstraintTerm> terms;
   int root_link = 0;
 

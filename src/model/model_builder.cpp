@@ -87,6 +87,7 @@ class Builder {
     add_loops();
     add_couplings();
     add_spring_dampers();
+    add_force_elements();
     make_terms();
     return std::move(m_);
   }
@@ -381,7 +382,81 @@ class Builder {
       out.stiffness = sd.stiffness;
       out.damping = sd.damping;
       out.free_length = sd.free_length;
+      if (!(sd.degressivity >= 0.0)) throw InputError(sd.where, what + " needs a non-negative damping_degressivity");
+      out.degressivity = sd.degressivity;
       m_.spring_dampers.push_back(out);
+    }
+  }
+
+  void add_force_elements() {
+    for (const auto& bs : spec_.bump_stops) {
+      const std::string what = "bump_stop '" + bs.name + "'";
+      const int p = link_or_throw(bs.predecessor, bs.where, what);
+      const int c = link_or_throw(bs.successor, bs.where, what);
+      if (!(bs.stiffness >= 0.0) || !(bs.min_length >= 0.0) || !(bs.max_length >= bs.min_length))
+        throw InputError(bs.where, what + " needs stiffness >= 0 and 0 <= min_length <= max_length");
+      BumpStop out;
+      out.name = bs.name;
+      out.where = bs.where;
+      out.body_i = m_.links[p].body;
+      out.body_j = m_.links[c].body;
+      if (out.body_i == out.body_j) throw InputError(bs.where, what + " connects two points of one rigid body");
+      out.s_i = m_.links[p].X_BL * bs.p_P;
+      out.s_j = m_.links[c].X_BL * bs.p_S;
+      out.stiffness = bs.stiffness;
+      out.min_length = bs.min_length;
+      out.max_length = bs.max_length;
+      m_.bump_stops.push_back(out);
+    }
+    for (const auto& a : spec_.antiroll_bars) {
+      const std::string what = "antiroll_bar '" + a.name + "'";
+      const int f = link_or_throw(a.frame, a.where, what);
+      const int l = link_or_throw(a.left, a.where, what);
+      const int r = link_or_throw(a.right, a.where, what);
+      if (!(a.stiffness >= 0.0)) throw InputError(a.where, what + " needs a non-negative stiffness");
+      AntiRollBar out;
+      out.name = a.name;
+      out.where = a.where;
+      out.frame = m_.links[f].body;
+      out.left = m_.links[l].body;
+      out.right = m_.links[r].body;
+      if (out.left == out.right || out.left == out.frame || out.right == out.frame)
+        throw InputError(a.where, what + " needs its frame, left and right links on three different bodies");
+      out.up = m_.links[f].X_BL.R.col(2);
+      out.o = m_.links[f].X_BL.p;
+      out.s_L = m_.links[l].X_BL * a.p_L;
+      out.s_R = m_.links[r].X_BL * a.p_R;
+      out.stiffness = a.stiffness;
+      m_.antiroll_bars.push_back(out);
+    }
+    for (const auto& t : spec_.tires) {
+      const std::string what = "tire '" + t.name + "'";
+      const int l = link_or_throw(t.link, t.where, what);
+      Tire out;
+      out.name = t.name;
+      out.where = t.where;
+      out.link = t.link;
+      out.body = m_.links[l].body;
+      if (out.body == kGround) throw InputError(t.where, what + " is on link '" + t.link + "', which is welded to the ground");
+      if (!(t.radius > 0.0) || !(t.width >= 0.0)) throw InputError(t.where, what + " needs radius > 0 and width >= 0");
+      if (!(t.axis.norm() > 1e-12)) throw InputError(t.where, what + " has a zero <axis>");
+      out.center = m_.links[l].X_BL * t.center;
+      out.axis = (m_.links[l].X_BL.R * t.axis).normalized();
+      out.radius = t.radius;
+      out.width = t.width;
+      out.groups = t.groups;
+      out.group_where = t.group_where;
+      for (const auto& other : m_.tires)
+        if (other.name == t.name) throw InputError(t.where, what + " is declared twice");
+      m_.tires.push_back(out);
+    }
+    for (const auto& d : spec_.drivers) {
+      const std::string what = "driver '" + d.name + "'";
+      Driver out;
+      out.name = d.name;
+      out.where = d.where;
+      out.joint = coordinate_joint(d.joint, d.where, what);
+      m_.drivers.push_back(out);
     }
   }
 
@@ -496,6 +571,17 @@ class Builder {
       t.bodies = {a.body_p, a.body_s, b.body_p, b.body_s};
       t.label = "q(" + b.name + ") = " + fmt(c.ratio) + "·q(" + a.name + ")" + (c.offset != 0 ? " + " + fmt(c.offset) : "");
       push(t, c.spelling + " '" + c.name + "'", -static_cast<int>(ci) - 1);
+    }
+    for (size_t di = 0; di < m_.drivers.size(); ++di) {
+      Driver& d = m_.drivers[di];
+      d.row = m_.ncn();
+      ConstraintTerm t;
+      t.kind = PrimitiveKind::Driver;
+      t.owner = static_cast<int>(di);
+      const Joint& j = m_.joints[d.joint];
+      t.bodies = {j.body_p, j.body_s, kGround, kGround};
+      t.label = "q(" + j.name + ") = f(t)";
+      push(t, "driver '" + d.name + "'", d.joint);
     }
     if (m_.row_ptr.empty()) m_.row_ptr.push_back(0);
   }

@@ -46,6 +46,54 @@ struct SolverSettings {
   SourceLocation where;
 };
 
+// `vehicle`: what the vehicle effects and channels refer to.
+struct VehicleSettings {
+  std::string chassis;                 // link whose frame is the vehicle frame (ISO 8855: x forward, y left, z up)
+  SourceLocation where;
+};
+
+// `tires`: the tyre force law for every <tire> of the model, and the road (the plane z = road_height).
+struct TireSettings {
+  std::string model = "fiala";         // linear | bilinear | fiala | pacejka
+  double road_height = 0.0;            // m, world z of the flat road
+  SourceLocation where;
+};
+
+// `steering`: a handwheel-angle profile driving a <driver> (the rack): rack travel
+// = handwheel / ratio / linkage_gain, linkage_gain = mean road-wheel angle per rack travel.
+struct SteeringSettings {
+  std::string driver;                  // name of a <driver> of the model
+  double ratio = 16.0;                 // handwheel : road-wheel angle
+  double linkage_gain_deg_per_mm = 0.0;  // mean road-wheel angle per rack travel (°/mm), signed
+  std::vector<std::pair<double, double>> handwheel_deg;  // (t s, handwheel °), linear between rows, held outside
+  SourceLocation where;
+};
+
+// `speed_control`: a PI controller on the chassis's forward speed; its force acts along the
+// heading at the driven tyres' contact points (on the chassis COM without tyres).
+struct SpeedControlSettings {
+  double speed = 0.0;                  // m/s
+  double kp = 2.0;                     // 1/s: force per unit mass per unit speed error
+  double ki = 1.0;                     // 1/s²
+  std::vector<std::string> driven;     // tyre names
+  SourceLocation where;
+};
+
+// `aero`: drag ½ ρ c_d A |u| u against the chassis velocity, at the chassis COM.
+struct AeroSettings {
+  double cd_area = 0.0;                // m² (c_d · A)
+  double density = 1.2;                // kg/m³
+  SourceLocation where;
+};
+
+// `equilibrium`: a static solve before t = 0 (chassis x, y and yaw held; drivers at f(0)).
+struct EquilibriumSettings {
+  bool enabled = false;
+  double tolerance = 1e-6;             // on the largest residual force (N or N·m) per unit weight... see equilibrium.hpp
+  int max_iterations = 50;
+  SourceLocation where;
+};
+
 struct PointOutput {
   std::string name;
   std::string link;
@@ -60,6 +108,7 @@ struct OutputSettings {
   bool all_joints = false;             // joints: all
   std::vector<std::string> joints;     // or a list of joint/loop names
   std::vector<PointOutput> points;
+  bool channels = false;               // channels.csv (vehicle: needs `vehicle.chassis`)
   SourceLocation where;
 };
 
@@ -79,9 +128,17 @@ struct Scene {
   std::map<std::string, JointInitial> initial;
   std::vector<std::string> hold;
   SourceLocation hold_where;
+  std::optional<Vec3> initial_velocity;  // initial.velocity: every body's world velocity (m/s), then joint rates
+  SourceLocation initial_velocity_where;
   std::optional<std::vector<std::string>> effects;  // nullopt: every effect of the model + gravity
   SourceLocation effects_where;
   std::vector<LoadSpec> loads;
+  VehicleSettings vehicle;
+  TireSettings tires;
+  std::optional<SteeringSettings> steering;
+  std::optional<SpeedControlSettings> speed_control;
+  std::optional<AeroSettings> aero;
+  EquilibriumSettings equilibrium;
   SolverSettings solver;
   OutputSettings outputs;
   RenderSettings render;

@@ -5,6 +5,7 @@
 // constraint rows, and other front ends (a scene that adds a driver, a test) can build models too.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -107,7 +108,53 @@ struct SpringDamperSpec {
   Vec3 p_P = Vec3::Zero(), p_S = Vec3::Zero();  // attachment points in the link frames
   double stiffness = 0.0;    // N/m
   double damping = 0.0;      // N·s/m
+  double degressivity = 0.0; // s/m: damping force c·ℓ̇ / (1 + degressivity·|ℓ̇|) (0: linear)
   double free_length = 0.0;  // m
+};
+
+// A linear end stop between two link points (<bump_stop>): no force while min_length ≤ ℓ ≤
+// max_length, a compressive force stiffness·(min_length − ℓ) below, a tensile one above.
+struct BumpStopSpec {
+  std::string name;
+  SourceLocation where;
+  std::string predecessor, successor;
+  Vec3 p_P = Vec3::Zero(), p_S = Vec3::Zero();
+  double stiffness = 0.0, min_length = 0.0, max_length = 0.0;
+};
+
+// An anti-roll bar as a force element (<antiroll_bar>): with h the height of a point along the
+// frame link's z axis, relative to its height in the file's zero pose, a force pair
+// F = stiffness·(h_left − h_right) pushes the left point down and the right point up along that
+// axis, the reactions acting on the frame link (potential ½·stiffness·(h_left − h_right)²).
+struct AntiRollBarSpec {
+  std::string name;
+  SourceLocation where;
+  std::string frame, left, right;  // links
+  Vec3 p_L = Vec3::Zero(), p_R = Vec3::Zero();  // in the left / right link frames
+  double stiffness = 0.0;          // N/m
+};
+
+// A tyre on a flat road (<tire>): a disc of `radius` about `axis` through `center` (both in the
+// link frame). Its model parameters are kept as written, one group per child element
+// (<vertical stiffness damping>, <cornering nominal_load c1 c2>, <fiala ...>, ...); the tyre
+// effect reads and checks them, so this layer knows no tyre model.
+struct TireSpec {
+  std::string name;
+  SourceLocation where;
+  std::string link;
+  Vec3 center = Vec3::Zero();
+  Vec3 axis = Vec3::UnitY();
+  double radius = 0.0, width = 0.0;  // m
+  std::map<std::string, std::map<std::string, double>> groups;
+  std::map<std::string, SourceLocation> group_where;
+};
+
+// A rheonomic driver (<driver joint>): one row q_joint − f(t) = 0 on a joint with a scalar
+// coordinate; the scene gives f (the steering effect), else f holds the joint at zero.
+struct DriverSpec {
+  std::string name;
+  SourceLocation where;
+  std::string joint;
 };
 
 struct RobotSpec {
@@ -118,6 +165,10 @@ struct RobotSpec {
   std::vector<JointSpec> loops;     // loop closures, in file order
   std::vector<CouplingSpec> couplings;
   std::vector<SpringDamperSpec> spring_dampers;
+  std::vector<BumpStopSpec> bump_stops;
+  std::vector<AntiRollBarSpec> antiroll_bars;
+  std::vector<TireSpec> tires;
+  std::vector<DriverSpec> drivers;
 };
 
 }  // namespace loopsim

@@ -1,6 +1,7 @@
-// State {t, q, v}: a value, small and copyable (DESIGN.md §7.2).
+// State {t, q, v, z}: a value, small and copyable (DESIGN.md §7.2).
 //   q (7·nb): per body r (3, world position of the COM) then the unit quaternion p (w, x, y, z)
 //   v (6·nb): per body ṙ (3, world) then ω' (3, angular velocity in body axes)
+//   z (Effects::aux_size()): the effects' auxiliary states (a controller's integral), often empty
 #pragma once
 
 #include "common/math.hpp"
@@ -11,6 +12,7 @@ struct State {
   double t = 0.0;
   VecX q;
   VecX v;
+  VecX z;
 };
 
 inline Vec3 body_position(const VecX& q, int b) { return q.segment<3>(7 * b); }

@@ -24,8 +24,17 @@ namespace fs = std::filesystem;
 using Keys = std::vector<std::string>;
 
 // The keys of each map with fixed keys, in documentation order (listed by "unknown key" errors).
-const Keys kSceneKeys = {"model", "duration", "gravity", "initial", "effects", "loads", "solver", "outputs", "render"};
-const Keys kInitialKeys = {"joints", "hold"};
+const Keys kSceneKeys = {"model",    "duration",      "gravity", "initial", "effects",     "loads",  "vehicle",
+                         "tires",    "steering",      "speed_control", "aero", "equilibrium", "solver", "outputs",
+                         "render"};
+const Keys kInitialKeys = {"joints", "hold", "velocity"};
+const Keys kVehicleKeys = {"chassis"};
+const Keys kTireKeys = {"model", "road_height"};
+const Keys kSteeringKeys = {"driver", "ratio", "linkage_gain_deg_per_mm", "handwheel_deg"};
+const Keys kSpeedControlKeys = {"speed_km_h", "speed_m_s", "kp", "ki", "driven"};
+const Keys kAeroKeys = {"cd_area", "density"};
+const Keys kEquilibriumKeys = {"enabled", "tolerance", "max_iterations"};
+const Keys kTireModels = {"linear", "bilinear", "fiala", "pacejka"};
 const Keys kJointInitialKeys = {"position", "velocity"};
 const Keys kLoadKeys = {"joint", "effort", "table"};
 const Keys kSolverKeys = {"method",
@@ -39,7 +48,7 @@ const Keys kSolverKeys = {"method",
                           "projection_stall_factor",
                           "baumgarte_alpha",
                           "baumgarte_beta"};
-const Keys kOutputKeys = {"every", "bodies", "joints", "points"};
+const Keys kOutputKeys = {"every", "bodies", "joints", "points", "channels"};
 const Keys kPointKeys = {"link", "xyz"};
 
 // The names the solver settings may take.
@@ -143,6 +152,14 @@ Level level_at(const Keys& path) {
   const std::string& top = path[0];
   if (top == "render") return {true, nullptr};
   if (top == "solver" && n == 1) return {true, &kSolverKeys};
+  if (n == 1) {
+    if (top == "vehicle") return {true, &kVehicleKeys};
+    if (top == "tires") return {true, &kTireKeys};
+    if (top == "steering") return {true, &kSteeringKeys};
+    if (top == "speed_control") return {true, &kSpeedControlKeys};
+    if (top == "aero") return {true, &kAeroKeys};
+    if (top == "equilibrium") return {true, &kEquilibriumKeys};
+  }
   if (top == "initial") {
     if (n == 1) return {true, &kInitialKeys};
     if (path[1] == "joints" && n == 2) return {true, nullptr};
@@ -246,6 +263,7 @@ class Reader {
     // Sections the file omits are located at the file itself.
     const SourceLocation none{file_, 0};
     s.model_where = s.hold_where = s.effects_where = s.solver.where = s.outputs.where = s.render.where = none;
+    s.initial_velocity_where = s.vehicle.where = s.tires.where = s.equilibrium.where = none;
 
     const Field top{root, "", line_of(root), false};
     const Map m = map(top, &kSceneKeys, "a map of keys");
@@ -268,6 +286,37 @@ class Reader {
         s.effects_where = where(e);
       } else if (key == "loads") {
         for (const Field& item : list(e.value, "a list of loads")) s.loads.push_back(load(item));
+      } else if (key == "vehicle") {
+        for (const Entry& v : map(e.value, &kVehicleKeys, "a map with 'chassis'").entries)
+          s.vehicle.chassis = text(v.value, "a link name");
+        s.vehicle.where = where(e);
+      } else if (key == "tires") {
+        for (const Entry& v : map(e.value, &kTireKeys, "a map of tyre settings").entries) {
+          if (v.name() == "model") s.tires.model = choice(v.value, "tyre model", kTireModels);
+          if (v.name() == "road_height") s.tires.road_height = number(v.value);
+        }
+        s.tires.where = where(e);
+      } else if (key == "steering") {
+        s.steering = steering(e.value);
+        s.steering->where = where(e);
+      } else if (key == "speed_control") {
+        s.speed_control = speed_control(e.value);
+        s.speed_control->where = where(e);
+      } else if (key == "aero") {
+        AeroSettings a;
+        for (const Entry& v : map(e.value, &kAeroKeys, "a map with 'cd_area' and 'density'").entries) {
+          if (v.name() == "cd_area") a.cd_area = number(v.value, Bound::non_negative);
+          if (v.name() == "density") a.density = number(v.value, Bound::positive);
+        }
+        a.where = where(e);
+        s.aero = a;
+      } else if (key == "equilibrium") {
+        for (const Entry& v : map(e.value, &kEquilibriumKeys, "a map of equilibrium settings").entries) {
+          if (v.name() == "enabled") s.equilibrium.enabled = boolean(v.value);
+          if (v.name() == "tolerance") s.equilibrium.tolerance = number(v.value, Bound::positive);
+          if (v.name() == "max_iterations") s.equilibrium.max_iterations = positive_integer(v.value);
+        }
+        s.equilibrium.where = where(e);
       } else if (key == "solver") {
         s.solver = solver(e.value);
         s.solver.where = where(e);
@@ -409,6 +458,11 @@ class Reader {
         s.hold_where = where(e);
         continue;
       }
+      if (e.name() == "velocity") {
+        s.initial_velocity = vec3(e.value);
+        s.initial_velocity_where = where(e);
+        continue;
+      }
       for (const Entry& joint : map(e.value, nullptr, "a map of joint names").entries) {
         const Map values = map(joint.value, &kJointInitialKeys, "a map with 'position' and/or 'velocity'");
         JointInitial ji;
@@ -466,6 +520,37 @@ class Reader {
     return table;
   }
 
+  SteeringSettings steering(const Field& f) const {
+    SteeringSettings st;
+    const Map m = map(f, &kSteeringKeys, "a map of steering settings");
+    for (const char* required : {"driver", "linkage_gain_deg_per_mm", "handwheel_deg"})
+      if (!m.find(required)) fail(f, quote(f.path) + " needs '" + required + "'");
+    for (const Entry& e : m.entries) {
+      const std::string& key = e.name();
+      if (key == "driver") st.driver = text(e.value, "a driver name");
+      if (key == "ratio") st.ratio = number(e.value, Bound::positive);
+      if (key == "linkage_gain_deg_per_mm") {
+        st.linkage_gain_deg_per_mm = number(e.value);
+        if (st.linkage_gain_deg_per_mm == 0.0) fail(e.value, quote(e.value.path) + " must not be zero");
+      }
+      if (key == "handwheel_deg") st.handwheel_deg = load_table(e.value);
+    }
+    return st;
+  }
+
+  SpeedControlSettings speed_control(const Field& f) const {
+    SpeedControlSettings sc;
+    const Map m = map(f, &kSpeedControlKeys, "a map of speed-control settings");
+    const Entry* kmh = m.find("speed_km_h");
+    const Entry* ms = m.find("speed_m_s");
+    if (!kmh == !ms) fail(f, quote(f.path) + " needs exactly one of 'speed_km_h' and 'speed_m_s'");
+    sc.speed = kmh ? number(kmh->value, Bound::non_negative) / 3.6 : number(ms->value, Bound::non_negative);
+    if (const Entry* e = m.find("kp")) sc.kp = number(e->value, Bound::non_negative);
+    if (const Entry* e = m.find("ki")) sc.ki = number(e->value, Bound::non_negative);
+    if (const Entry* e = m.find("driven")) sc.driven = names(e->value);
+    return sc;
+  }
+
   SolverSettings solver(const Field& f) const {
     SolverSettings s;
     for (const Entry& e : map(f, &kSolverKeys, "a map of solver settings").entries) {
@@ -509,6 +594,8 @@ class Reader {
         selection(e.value, o.all_joints, o.joints);
       else if (key == "points")
         for (const Entry& p : map(e.value, nullptr, "a map of point names").entries) o.points.push_back(point(p));
+      else if (key == "channels")
+        o.channels = boolean(e.value);
     }
     return o;
   }
@@ -550,7 +637,8 @@ class Reader {
 
 const std::vector<std::string>& known_effects() {
   // Only what is implemented: an effect that is accepted must compute something.
-  static const std::vector<std::string> effects = {"gravity", "springs", "dampers", "joint_damping"};
+  static const std::vector<std::string> effects = {"gravity",  "springs",  "dampers",       "joint_damping", "antiroll",
+                                                   "bumpstops", "tires",   "steering",      "speed_control", "aero"};
   return effects;
 }
 

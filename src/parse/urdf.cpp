@@ -35,7 +35,8 @@ const std::map<std::string, ElementSchema>& schema() {
   static const std::map<std::string, ElementSchema> s = {
       {"robot", {{"name", "version"},
                  {"link", "joint", "material", "loop", "loop_joint", "constraint", "loop_constraint",
-                  "drake:ball_constraint", "coupling", "spring_damper", "transmission", "gazebo"}}},
+                  "drake:ball_constraint", "coupling", "spring_damper", "bump_stop", "antiroll_bar", "tire", "driver",
+                  "transmission", "gazebo"}}},
       {"link", {{"name", "type"}, {"inertial", "visual", "collision"}}},
       {"inertial", {{}, {"origin", "mass", "inertia"}}},
       {"origin", {{"xyz", "rpy"}, {}}},
@@ -85,7 +86,20 @@ const std::map<std::string, ElementSchema>& schema() {
       {"coupling>predecessor", {{"link"}, {}}},
       {"coupling>successor", {{"link"}, {}}},
       {"ratio", {{"value"}, {}}},
-      {"spring_damper", {{"name", "stiffness", "damping", "free_length"}, {"predecessor", "successor"}}},
+      {"spring_damper", {{"name", "stiffness", "damping", "damping_degressivity", "free_length"}, {"predecessor", "successor"}}},
+      {"bump_stop", {{"name", "stiffness", "min_length", "max_length"}, {"predecessor", "successor"}}},
+      {"antiroll_bar", {{"name", "stiffness"}, {"frame", "left", "right"}}},
+      {"antiroll_bar>frame", {{"link"}, {}}},
+      {"antiroll_bar>left", {{"link"}, {"origin"}}},
+      {"antiroll_bar>right", {{"link"}, {"origin"}}},
+      {"tire", {{"name", "link", "radius", "width"}, {"origin", "axis", "vertical", "rolling_resistance", "cornering", "bilinear", "fiala", "pacejka"}}},
+      {"vertical", {{"stiffness", "damping"}, {}}},
+      {"rolling_resistance", {{"coefficient"}, {}}},
+      {"cornering", {{"nominal_load", "c1", "c2"}, {}}},
+      {"bilinear", {{"mu", "alpha1", "slope2"}, {}}},
+      {"fiala", {{"umax", "umin", "cslip"}, {}}},
+      {"pacejka", {{"fz0", "pcy1", "pdy1", "pdy2", "pey1", "pey2", "pky1", "pky2"}, {}}},
+      {"driver", {{"name", "joint"}, {}}},
       {"offset", {{"value"}, {}}},
       {"transmission", {{}, {}, true}},
       {"gazebo", {{}, {}, true}},
@@ -643,7 +657,66 @@ class Reader {
         sd.stiffness = number(e, "stiffness", 0.0);
         sd.damping = number(e, "damping", 0.0);
         sd.free_length = number(e, "free_length", 0.0);
+        sd.degressivity = number(e, "damping_degressivity", 0.0);
         spec.spring_dampers.push_back(sd);
+      } else if (tag == "bump_stop") {
+        BumpStopSpec bs;
+        bs.where = at(e);
+        bs.name = required(e, "name", "<bump_stop>");
+        const std::string what = "bump_stop '" + bs.name + "'";
+        const XMLElement* p = required_child(e, "predecessor", what);
+        const XMLElement* c = required_child(e, "successor", what);
+        bs.predecessor = link_attr(p, "link", what + " <predecessor>");
+        bs.successor = link_attr(c, "link", what + " <successor>");
+        bs.p_P = pose_of(p).p;
+        bs.p_S = pose_of(c).p;
+        bs.stiffness = number(e, "stiffness", 0.0);
+        required(e, "min_length", "<bump_stop> '" + bs.name + "'");
+        required(e, "max_length", "<bump_stop> '" + bs.name + "'");
+        bs.min_length = number(e, "min_length", 0.0);
+        bs.max_length = number(e, "max_length", 0.0);
+        spec.bump_stops.push_back(bs);
+      } else if (tag == "antiroll_bar") {
+        AntiRollBarSpec a;
+        a.where = at(e);
+        a.name = required(e, "name", "<antiroll_bar>");
+        const std::string what = "antiroll_bar '" + a.name + "'";
+        a.frame = link_attr(required_child(e, "frame", what), "link", what + " <frame>");
+        const XMLElement* l = required_child(e, "left", what);
+        const XMLElement* r = required_child(e, "right", what);
+        a.left = link_attr(l, "link", what + " <left>");
+        a.right = link_attr(r, "link", what + " <right>");
+        a.p_L = pose_of(l).p;
+        a.p_R = pose_of(r).p;
+        required(e, "stiffness", "<antiroll_bar> '" + a.name + "'");
+        a.stiffness = number(e, "stiffness", 0.0);
+        spec.antiroll_bars.push_back(a);
+      } else if (tag == "tire") {
+        TireSpec t;
+        t.where = at(e);
+        t.name = required(e, "name", "<tire>");
+        const std::string what = "<tire> '" + t.name + "'";
+        t.link = link_attr(e, "link", what);
+        required(e, "radius", what);
+        t.radius = number(e, "radius", 0.0);
+        t.width = number(e, "width", 0.0);
+        if (const XMLElement* o = e->FirstChildElement("origin")) t.center = pose_attributes(o).p;
+        if (const XMLElement* a = e->FirstChildElement("axis")) t.axis = vec3(a, "xyz", Vec3::UnitY());
+        for (const XMLElement* g = e->FirstChildElement(); g; g = g->NextSiblingElement()) {
+          const std::string gt = g->Name();
+          if (gt == "origin" || gt == "axis") continue;
+          auto& group = t.groups[gt];
+          t.group_where[gt] = at(g);
+          for (const tinyxml2::XMLAttribute* at_ = g->FirstAttribute(); at_; at_ = at_->Next())
+            group[at_->Name()] = numbers(g, at_->Name(), at_->Value(), 1)[0];
+        }
+        spec.tires.push_back(std::move(t));
+      } else if (tag == "driver") {
+        DriverSpec d;
+        d.where = at(e);
+        d.name = required(e, "name", "<driver>");
+        d.joint = required(e, "joint", "<driver> '" + d.name + "'");
+        spec.drivers.push_back(d);
       } else if (tag == "coupling") {
         CouplingSpec c;
         c.spelling = "coupling";

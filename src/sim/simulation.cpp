@@ -7,6 +7,7 @@
 
 #include "dynamics/kinematics.hpp"
 #include "solver/assembly.hpp"
+#include "solver/equilibrium.hpp"
 #include "solver/mobility.hpp"
 
 namespace loopsim {
@@ -93,6 +94,9 @@ State Simulation::initial_state() {
   }
   AssemblyOptions ao;
   ao.tolerance = std::min(1e-12, scene_.solver.projection_tolerance);
+  ConstraintWorkspace at0(model_);
+  set_driver_motion(effects_, 0.0, at0);
+  ao.drivers = at0.drivers;
   const AssemblyResult a = assemble_positions(model_, s.q, ao, hold);
   if (!a.converged) {
     const bool on_hold = a.worst_row >= model_.ncn();
@@ -105,6 +109,7 @@ State Simulation::initial_state() {
   // Permanently redundant rows (planar loops written in 3D, Bricard's linkage) are switched off:
   // they are implied by the others, and keeping them makes Φ_q rank-deficient at every solution.
   set_redundant_rows(generic_rank(model_, s.q).redundant_rows);
+  if (scene_.equilibrium.enabled) settle(s.q, at0.drivers);
   std::vector<CoordinateTarget> rates;
   for (const auto& [name, init] : scene_.initial)
     if (init.velocity) {
@@ -113,10 +118,76 @@ State Simulation::initial_state() {
         throw InputError(init.where, "initial velocity for '" + name + "', which has no single coordinate");
       rates.push_back({j, *init.velocity});
     }
-  const double vres = assemble_velocities(model_, s.q, rates, s.v);
+  const double vres = assemble_velocities(model_, s.q, rates, s.v, at0.drivers);
   if (!(vres <= 1e-8 * std::max(1.0, s.v.cwiseAbs().maxCoeff())))
     throw InputError(scene_.model_where, "the initial joint velocities contradict the constraints (residual " + fmt(vres) + ")");
+  // A common translation of every body satisfies every constraint row (each primitive depends on
+  // relative positions only) and changes no joint rate: it is added to the joint-rate solution.
+  if (scene_.initial_velocity)
+    for (int b = 0; b < model_.nb(); ++b) s.v.segment<3>(6 * b) += *scene_.initial_velocity;
+  s.z = VecX::Zero(effects_.aux_size());
+  if (effects_.speed_control && effects_.speed_control->ki > 0 && effects_.tires) {
+    // Start the integral where the controller balances the rolling resistance, so that a run at
+    // constant speed starts without a controller transient.
+    double resistance = 0.0;
+    for (int k = 0; k < static_cast<int>(model_.tires.size()); ++k) {
+      const TireContact c = tire_contact(model_, *effects_.tires, k, s.q, s.v, 0.0);
+      resistance -= c.force.fx;
+    }
+    s.z(0) = resistance / (effects_.speed_control->total_mass * effects_.speed_control->ki);
+  }
   return s;
+}
+
+void Simulation::settle(VecX& q, const std::vector<DriverMotion>& drivers) {
+  const ChassisRef chassis = make_chassis_ref(model_, scene_, scene_.equilibrium.where, "equilibrium");
+  // The vehicle's equilibrium is neutral in x, y and yaw on a flat road: those are held.
+  auto yaw_of = [&](const VecX& qq) {
+    const Mat3 R = body_pose(qq, chassis.body).R * chassis.X_BC.R;
+    return std::atan2(R(1, 0), R(0, 0));
+  };
+  std::vector<HeldScalar> held;
+  const int b = chassis.body, n = model_.ngc();
+  for (int axis = 0; axis < 2; ++axis)
+    held.push_back({axis == 0 ? "chassis x" : "chassis y",
+                    [=](const VecX& qq, Eigen::Matrix<double, 1, Eigen::Dynamic>* g) {
+                      if (g) {
+                        g->setZero(n);
+                        (*g)(6 * b + axis) = 1.0;
+                      }
+                      return body_position(qq, b)(axis);
+                    },
+                    body_position(q, b)(axis)});
+  held.push_back({"chassis yaw",
+                  [=](const VecX& qq, Eigen::Matrix<double, 1, Eigen::Dynamic>* g) {
+                    if (g) {
+                      g->setZero(n);
+                      // d(yaw) ≈ e_zᵀ A δθ' (exact at zero roll and pitch; Newton needs no more)
+                      g->segment<3>(6 * b + 3) = (body_pose(qq, b).R.transpose() * Vec3::UnitZ()).transpose();
+                    }
+                    return yaw_of(qq);
+                  },
+                  yaw_of(q)});
+  EquilibriumOptions eo;
+  const double weight = [&] {
+    double m = 0.0;
+    for (const Body& body : model_.bodies) m += body.mass;
+    return m * std::max(scene_.gravity.norm(), 1e-3);
+  }();
+  eo.force_tolerance = scene_.equilibrium.tolerance * weight;
+  eo.constraint_tolerance = std::min(1e-10, scene_.solver.projection_tolerance);
+  eo.max_iterations = scene_.equilibrium.max_iterations;
+  eo.active_rows.assign(model_.ncn(), 1);
+  for (int r : redundant_) eo.active_rows[r] = 0;
+  eo.drivers = drivers;
+  const Effects rest = static_effects(effects_);
+  equilibrium_ = solve_equilibrium(model_, rest, q, held, eo);
+  if (!equilibrium_->converged)
+    throw InputError(scene_.equilibrium.where, "the static equilibrium did not converge in " +
+                                                   std::to_string(equilibrium_->iterations) + " Newton steps: residual force " +
+                                                   fmt(equilibrium_->force_residual) + " N (coordinate " +
+                                                   std::to_string(equilibrium_->worst_coordinate) + "), constraint " +
+                                                   fmt(equilibrium_->constraint_residual));
 }
 
 void Simulation::set_redundant_rows(const std::vector<int>& rows) {
@@ -132,7 +203,7 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
   RunStats& st = res.stats;
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = cpu_seconds();
-  const int nq = model_.nq(), nv = model_.ngc();
+  const int nq = model_.nq(), nv = model_.ngc(), nz = effects_.aux_size();
   const long factorizations0 = dynamics_->kkt().factorizations();
 
   IntegratorOptions io;
@@ -141,23 +212,27 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
   if (scene_.solver.max_step > 0) io.h_max = scene_.solver.max_step;
   auto integrator = make_integrator(scene_.solver.integrator, io);
   OdeSystem sys;
-  sys.n = nq + nv;
+  sys.n = nq + nv + nz;
   sys.rhs = [&](double t, const VecX& y, VecX& ydot) { dynamics_->derivative(t, y, ydot); };
 
   const bool project = method_ == Method::Mlp || method_ == Method::Lp;
   ProjectionWorkspace check_ws(model_);
-  auto measure = [&](const VecX& q, const VecX& v) {
+  VecX nu;
+  auto measure = [&](double tt, const VecX& q, const VecX& v) {
+    set_driver_motion(effects_, tt, check_ws.constraints);
     evaluate_constraints(model_, q, check_ws.constraints, check_ws.phi, &check_ws.J);
+    evaluate_velocity_rhs(model_, check_ws.constraints, nu);
     st.max_position_violation = std::max(st.max_position_violation, check_ws.phi.cwiseAbs().sum());
-    st.max_velocity_violation = std::max(st.max_velocity_violation, (check_ws.J * v).cwiseAbs().sum());
+    st.max_velocity_violation = std::max(st.max_velocity_violation, (check_ws.J * v - nu).cwiseAbs().sum());
   };
 
   double t = 0.0;
-  VecX y(nq + nv);
-  y << state.q, state.v;
+  if (state.z.size() != nz) state.z = VecX::Zero(nz);
+  VecX y(nq + nv + nz);
+  y << state.q, state.v, state.z;
   st.energy_tracked = effects_.conservative();
   if (st.energy_tracked) st.energy_initial = st.energy_final = energy(state);
-  measure(state.q, state.v);
+  measure(0.0, state.q, state.v);
 
   const double T = scene_.duration;
   struct Clock {
@@ -167,12 +242,13 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
   };
   std::vector<Clock> clocks;
   for (OutputSink* s : sinks) clocks.push_back({s, s->period() > 0 ? s->period() : scene_.outputs.every, 0});
-  VecX qe, ve;
+  VecX qe, ve, ze;
   auto emit = [&](Clock& c, double tt, const VecX& yy) {
     qe = yy.head(nq);
     normalize_quaternions(qe, model_.nb());
-    ve = yy.tail(nv);
-    c.sink->sample(tt, qe, ve);
+    ve = yy.segment(nq, nv);
+    ze = yy.tail(nz);
+    c.sink->sample(tt, qe, ve, ze);
   };
   auto fail = [&](const std::string& why) {
     res.ok = false;
@@ -195,9 +271,11 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
         fail("the state is not finite (NaN or infinity)");
         break;
       }
-      VecX q = y.head(nq), v = y.tail(nv);
+      VecX q = y.head(nq), v = y.segment(nq, nv);
+      const VecX z = y.tail(nz);
       normalize_quaternions(q, model_.nb());
       if (project) {
+        set_driver_motion(effects_, t, dynamics_->workspace().constraints);
         const ProjectionResult pp = project_positions(model_, q, dynamics_->kkt(), dynamics_->workspace(), projection_);
         ++st.position_projections;
         st.position_iterations += pp.iterations;
@@ -222,9 +300,9 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
         st.max_position_violation = std::max(st.max_position_violation, pp.violation);
         st.max_velocity_violation = std::max(st.max_velocity_violation, pv.violation);
       } else {
-        measure(q, v);
+        measure(t, q, v);
       }
-      y << q, v;
+      y << q, v, z;
       integrator->accepted(sys, t, y);
       if (st.energy_tracked) {
         state.q = q;
@@ -253,7 +331,8 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
   state.t = t;
   state.q = y.head(nq);
   normalize_quaternions(state.q, model_.nb());
-  state.v = y.tail(nv);
+  state.v = y.segment(nq, nv);
+  state.z = y.tail(nz);
   res.t_end = t;
   const IntegratorStats& is = integrator->stats();
   st.steps = is.steps;

@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include "model/scene.hpp"
 #include "model/state.hpp"
 #include "solver/dynamics.hpp"
+#include "solver/equilibrium.hpp"
 #include "solver/integrator.hpp"
 #include "solver/projection.hpp"
 
@@ -26,7 +28,8 @@ class OutputSink {
  public:
   virtual ~OutputSink() = default;
   virtual double period() const { return 0.0; }
-  virtual void sample(double t, const VecX& q, const VecX& v) = 0;
+  // z: the effects' auxiliary states (Effects::aux_size(), often empty).
+  virtual void sample(double t, const VecX& q, const VecX& v, const VecX& z) = 0;
 };
 
 struct RunStats {
@@ -73,7 +76,11 @@ class Simulation {
   // too large for the dense rank analysis of initial_state()).
   void set_redundant_rows(const std::vector<int>& rows);
   const Scene& scene() const { return scene_; }
+  const Model& model() const { return model_; }
   double energy(const State& s) const;
+  // The static solve initial_state() made (when the scene asks for equilibrium).
+  const std::optional<EquilibriumResult>& equilibrium() const { return equilibrium_; }
+  Dynamics& dynamics() { return *dynamics_; }
 
  private:
   const Model& model_;
@@ -83,6 +90,8 @@ class Simulation {
   std::unique_ptr<Dynamics> dynamics_;
   ProjectionOptions projection_;
   std::vector<int> redundant_;
+  std::optional<EquilibriumResult> equilibrium_;
+  void settle(VecX& q, const std::vector<DriverMotion>& drivers);
 };
 
 }  // namespace loopsim

@@ -70,6 +70,7 @@ AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOpt
                                   const std::vector<CoordinateTarget>& hold) {
   AssemblyResult res;
   ConstraintWorkspace ws(model);
+  if (!options.drivers.empty()) ws.drivers = options.drivers;
   Residual residual(model, hold);
   MatX Jd;
   VecX phi, phi_trial;
@@ -128,6 +129,7 @@ AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOpt
       ++res.restarts;
       perturb.apply(q, model.nb(), 0.05 * L, 0.05);
       ws = ConstraintWorkspace(model);
+      if (!options.drivers.empty()) ws.drivers = options.drivers;
       residual(q, ws, phi, &Jd);
       res.residual = max_abs(phi, &res.worst_row);
       best = res.residual;
@@ -139,16 +141,20 @@ AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOpt
   return res;
 }
 
-double assemble_velocities(const Model& model, const VecX& q, const std::vector<CoordinateTarget>& rates, VecX& v) {
+double assemble_velocities(const Model& model, const VecX& q, const std::vector<CoordinateTarget>& rates, VecX& v,
+                           const std::vector<DriverMotion>& drivers) {
   const int n = model.ngc(), m = model.ncn() + static_cast<int>(rates.size());
   v = VecX::Zero(n);
   if (m == 0 || n == 0) return 0.0;
   ConstraintWorkspace ws(model);
+  if (!drivers.empty()) ws.drivers = drivers;
   RowSparse J = make_constraint_jacobian(model);
-  VecX phi;
+  VecX phi, nu;
   evaluate_constraints(model, q, ws, phi, &J);
+  evaluate_velocity_rhs(model, ws, nu);
   MatX A = MatX::Zero(m, n);
   VecX b = VecX::Zero(m);
+  b.head(model.ncn()) = nu;
   A.topRows(model.ncn()) = MatX(J);
   for (size_t k = 0; k < rates.size(); ++k) {
     const int row = model.ncn() + static_cast<int>(k);

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "dynamics/constraints.hpp"
 #include "model/model.hpp"
 
 namespace loopsim {
@@ -21,6 +22,7 @@ struct AssemblyOptions {
   double tolerance = 1e-12;   // on max_i |Φ_i| (m or rad); far below any modelling accuracy
   int max_iterations = 500;
   int max_restarts = 8;
+  std::vector<DriverMotion> drivers;  // the drivers' motion at the assembly time (empty: held at zero)
 };
 
 struct AssemblyResult {
@@ -48,6 +50,8 @@ AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOpt
 // given joint rates (minimum-norm least squares through a complete orthogonal decomposition, so
 // redundant rows are harmless). Returns max |residual| of those rows (non-zero when the given rates
 // contradict the constraints).
-double assemble_velocities(const Model& model, const VecX& q, const std::vector<CoordinateTarget>& rates, VecX& v);
+// Driver rows take their rate ḟ from `drivers` (empty: zero).
+double assemble_velocities(const Model& model, const VecX& q, const std::vector<CoordinateTarget>& rates, VecX& v,
+                           const std::vector<DriverMotion>& drivers = {});
 
 }  // namespace loopsim

@@ -1,4 +1,5 @@
 // The state derivative of the index-1 form: q̇ from v, and v̇ with the multipliers from Eq. 23,
+// plus the effects' auxiliary states z (a controller's integral) with ż from the effects,
 //
 //   [ M   Φ_qᵀ ] [ v̇ ]   [ Q(t, q, v) ]
 //   [ Φ_q  0   ] [ λ ] = [ γ(q, v)    ]          (Baumgarte: γ − 2α Φ̇ − β² Φ)
@@ -22,9 +23,10 @@ class Dynamics {
  public:
   Dynamics(const Model& model, const Effects& effects, LinearSolverKind linear, BaumgarteGains baumgarte = {});
 
-  // v̇ and λ at (t, q, v) (Eq. 23). Factorizes Φ_q(q) unless q equals the last factorized q.
-  void accelerations(double t, const VecX& q, const VecX& v, VecX& vdot, VecX& lambda);
-  // y = (q, v) stacked: ẏ = (q̇, v̇).
+  // v̇ and λ at (t, q, v) (Eq. 23), z the effects' auxiliary states. Factorizes Φ_q(q) unless q
+  // equals the last factorized q.
+  void accelerations(double t, const VecX& q, const VecX& v, const VecX& z, VecX& vdot, VecX& lambda);
+  // y = (q, v, z) stacked: ẏ = (q̇, v̇, ż).
   void derivative(double t, const VecX& y, VecX& ydot);
   // Tells the cache that kkt() holds Φ_q(q) factorized (after a velocity projection at q).
   void factorized_at(const VecX& q) { cached_q_ = q; }
@@ -41,7 +43,7 @@ class Dynamics {
   KktSolver kkt_;
   ProjectionWorkspace ws_;
   BaumgarteGains baumgarte_;
-  VecX cached_q_, Q_, gamma_, q_, v_, vdot_, lambda_;
+  VecX cached_q_, Q_, gamma_, nu_, q_, v_, z_, vdot_, lambda_, zdot_;
   long evaluations_ = 0;
 };
 

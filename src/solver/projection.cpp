@@ -94,10 +94,12 @@ ProjectionResult project_velocities(const Model& model, const VecX& q, VecX& v, 
   kkt.factorize(ws.J);  // also what Eq. 23 needs at q
   const VecX v0 = v;
   VecX lambda = VecX::Zero(model.ncn());
-  VecX top, dv, y, phidot;
+  VecX top, dv, y, phidot, nu;
+  evaluate_velocity_rhs(model, ws.constraints, nu);  // Φ_q v = ν (drivers: ḟ(t))
   std::vector<double> recent;
   for (;;) {
     phidot.noalias() = ws.J * v;
+    phidot -= nu;
     if (stop(phidot, kkt.active_rows(), options, recent, res)) return res;
     multiply_M(model, v - v0, top);
     if (options.method == ProjectionMethod::Lp) top.noalias() += ws.J.transpose() * lambda;  // Eq. 21-a

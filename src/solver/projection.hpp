@@ -58,12 +58,12 @@ struct ProjectionWorkspace {
 // Increment (6·nb) taking q0 to q: (r − r0, log(p0⁻¹ p)) per body.
 VecX position_difference(const VecX& q, const VecX& q0);
 
-// Projects q (from the integrator, x⁰) onto Φ(q) = 0; each iteration evaluates and factorizes
+// Projects q (from the integrator, x⁰) onto Φ(q, t) = 0 (t: the drivers' motion in ws.constraints); each iteration evaluates and factorizes
 // Φ_q at the current iterate (full Newton: quadratic convergence).
 ProjectionResult project_positions(const Model& model, VecX& q, KktSolver& kkt, ProjectionWorkspace& ws,
                                    const ProjectionOptions& options);
 
-// Projects v onto Φ_q v = 0 at q; factorizes Φ_q(q) into kkt (reusable for Eq. 23 at q).
+// Projects v onto Φ_q v = ν at q (ν = −Φ_t from the drivers' motion in ws.constraints); factorizes Φ_q(q) into kkt (reusable for Eq. 23 at q).
 ProjectionResult project_velocities(const Model& model, const VecX& q, VecX& v, KktSolver& kkt,
                                     ProjectionWorkspace& ws, const ProjectionOptions& options);
 

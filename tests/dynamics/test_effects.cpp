@@ -21,7 +21,7 @@ struct Positions : OutputSink {
   std::vector<double> t, x;
   const Model& m;
   explicit Positions(const Model& model) : m(model) {}
-  void sample(double tt, const VecX& q, const VecX&) override {
+  void sample(double tt, const VecX& q, const VecX&, const VecX&) override {
     t.push_back(tt);
     x.push_back(joint_coordinate(m, 0, q, 0.0));
   }

@@ -29,8 +29,8 @@ const std::string kModel = "model: m.urdf\n";
 const std::string kSolverKeys =
     "method, integrator, linear, tolerance, step, max_step, projection_tolerance, max_projection_iterations, "
     "projection_stall_factor, baumgarte_alpha, baumgarte_beta";
-const std::string kSceneKeys = "model, duration, gravity, initial, effects, loads, solver, outputs, render";
-const std::string kEffects = "gravity, springs, dampers, joint_damping";
+const std::string kSceneKeys = "model, duration, gravity, initial, effects, loads, vehicle, tires, steering, speed_control, aero, equilibrium, solver, outputs, render";
+const std::string kEffects = "gravity, springs, dampers, joint_damping, antiroll, bumpstops, tires, steering, speed_control, aero";
 
 // ---------------------------------------------------------------------------------------------
 // Reading
@@ -247,7 +247,7 @@ const std::vector<ErrorCase> kErrorCases = {
     // initial
     {"HoldNotAList", kModel + "initial:\n  hold: crank\n", 3, "'initial.hold' must be a list of names, not 'crank'"},
     {"HoldItemNotAName", kModel + "initial:\n  hold: [{a: 1}]\n", 3, "'initial.hold[0]' must be a name, not a map"},
-    {"InitialUnknownKey", kModel + "initial:\n  joint: {}\n", 3, "unknown key 'initial.joint' (known: joints, hold)"},
+    {"InitialUnknownKey", kModel + "initial:\n  joint: {}\n", 3, "unknown key 'initial.joint' (known: joints, hold, velocity)"},
     {"InitialJointWithoutValues", kModel + "initial:\n  joints:\n    crank: {}\n", 4,
      "'initial.joints.crank' needs 'position' and/or 'velocity'"},
     {"InitialJointUnknownKey", kModel + "initial:\n  joints:\n    crank: {angle: 1}\n", 4,

@@ -28,7 +28,7 @@ Model load(const std::string& path) {
 struct Recorder : OutputSink {
   std::vector<double> t;
   std::vector<VecX> q, v;
-  void sample(double tt, const VecX& qq, const VecX& vv) override {
+  void sample(double tt, const VecX& qq, const VecX& vv, const VecX&) override {
     t.push_back(tt);
     q.push_back(qq);
     v.push_back(vv);

@@ -181,7 +181,7 @@ void BM_HubAccelerations(benchmark::State& bs, LinearSolverKind kind) {
   VecX q = forward_kinematics(m), v = VecX::Zero(m.ngc()), vdot, lambda;
   for (auto _ : bs) {
     dyn.factorized_at(VecX());  // force a new factorization
-    dyn.accelerations(0.0, q, v, vdot, lambda);
+    dyn.accelerations(0.0, q, v, VecX(), vdot, lambda);
     benchmark::DoNotOptimize(vdot.data());
   }
   bs.counters["rows"] = m.ncn();
