@@ -7,6 +7,7 @@ add_library(loopsim_render
   png_io.cpp
   image_diff.cpp
   overlay.cpp
+  plot.cpp
   frame_settings.cpp
 )
 add_library(loopsim::render ALIAS loopsim_render)

@@ -45,6 +45,11 @@ std::vector<std::pair<std::string, TypeCount>> by_type(const Model& m) {
     ++counts[key].count;
     counts[key].rows_each = 1;
   }
+  for (size_t d = 0; d < m.drivers.size(); ++d) {
+    if (!counts.count("driver")) order.push_back("driver");
+    ++counts["driver"].count;
+    counts["driver"].rows_each = 1;
+  }
   std::vector<std::pair<std::string, TypeCount>> out;
   for (const auto& k : order) out.emplace_back(k, counts[k]);
   return out;
@@ -92,6 +97,10 @@ int run(const Options& o) {
     for (const auto& [name, c] : types)
       ct[name] = {{"count", c.count}, {"loops", c.loops}, {"rows_each", c.rows_each}, {"rows", c.count * c.rows_each}};
     j["merged_fixed_joints"] = model.merged.size();
+    j["force_elements"] = {{"spring_dampers", model.spring_dampers.size()},
+                           {"bump_stops", model.bump_stops.size()},
+                           {"antiroll_bars", model.antiroll_bars.size()},
+                           {"tires", model.tires.size()}};
     auto& red = j["redundant"] = nlohmann::ordered_json::array();
     for (int r : rep.redundant_rows) {
       const int owner = model.row_owner_joint[r];
@@ -116,11 +125,19 @@ int run(const Options& o) {
   if (!model.merged.empty()) line(std::to_string(model.merged.size()) + " fixed joints merged", "0 rows");
   out << "Constraints\n";
   for (const auto& [name, c] : types) {
-    std::string left = name + (name == "mimic" || name == "coupling" ? "" : " joints");
+    std::string left = name == "driver" ? "drivers (rheonomic)" : name + (name == "mimic" || name == "coupling" ? "" : " joints");
     if (c.loops) left += " (" + std::to_string(c.loops) + (c.loops == 1 ? " loop)" : " loops)");
     line(left, std::to_string(c.count) + " x " + std::to_string(c.rows_each) + " = " + std::to_string(c.count * c.rows_each));
   }
   line("", "ncn = " + std::to_string(rep.ncn));
+  const std::vector<std::pair<std::string, size_t>> elements = {{"spring-dampers", model.spring_dampers.size()},
+                                                                {"bump stops", model.bump_stops.size()},
+                                                                {"anti-roll bars", model.antiroll_bars.size()},
+                                                                {"tyres", model.tires.size()}};
+  std::string listed;
+  for (const auto& [what, count] : elements)
+    if (count) listed += (listed.empty() ? "" : ", ") + std::to_string(count) + " " + what;
+  if (!listed.empty()) out << "Force elements: " << listed << "\n";
   out << "D.O.F. (Gruebler) = " << rep.ngc << " - " << rep.ncn << " = " << rep.dof_grubler << "\n";
   out << "D.O.F. (rank of Phi_q) = " << rep.ngc << " - " << rep.rank << " = " << rep.dof_rank << "\n";
   if (!rep.closed_at_zero)

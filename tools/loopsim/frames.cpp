@@ -107,7 +107,7 @@ FrameSink::FrameSink(const Model& model, FrameWriter& writer, double fps, const 
   channel_rate_ = what == "qd";
 }
 
-void FrameSink::sample(double t, const VecX& q, const VecX& v) {
+void FrameSink::sample(double t, const VecX& q, const VecX& v, const VecX&) {
   double channel = std::numeric_limits<double>::quiet_NaN();
   if (channel_joint_ >= 0) {
     const CoordinateRates r = joint_coordinate_rates(model_, channel_joint_, q, v, reference_);

@@ -57,7 +57,7 @@ class FrameSink : public OutputSink {
  public:
   FrameSink(const Model& model, FrameWriter& writer, double fps, const std::string& channel);
   double period() const override { return 1.0 / fps_; }
-  void sample(double t, const VecX& q, const VecX& v) override;
+  void sample(double t, const VecX& q, const VecX& v, const VecX& z) override;
 
  private:
   const Model& model_;

@@ -12,8 +12,11 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "dynamics/iso7401.hpp"
 #include "frames.hpp"
 #include "io/csv_outputs.hpp"
+#include "render/plot.hpp"
+#include "sim/vehicle_channels.hpp"
 #include "parse/scene_yaml.hpp"
 #include "parse/urdf.hpp"
 #include "sim/simulation.hpp"
@@ -41,6 +44,47 @@ std::string sci(double x) {
   return s.str();
 }
 
+// NaN as JSON null.
+nlohmann::ordered_json number_or_null(double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(); }
+
+// ISO 7401 step-steer metrics of the channels, measured from 50 % of the steering input.
+struct StepSteerReport {
+  std::vector<std::pair<std::string, StepResponseMetrics>> channels;
+};
+
+StepSteerReport step_steer_metrics(const VehicleChannels& ch) {
+  StepSteerReport r;
+  const auto t = ch.column("t"), input = ch.column("handwheel_deg");
+  for (const char* name : {"yaw_rate_deg_s", "lateral_acceleration_m_s2", "roll_deg", "sideslip_deg"})
+    r.channels.emplace_back(name, step_response_metrics(t, input, ch.column(name)));
+  return r;
+}
+
+// plots/<scene>.png: roll angle, yaw rate and lateral acceleration over time (the paper's Fig. 4).
+void plot_vehicle(const VehicleChannels& ch, const std::string& title, const fs::path& path) {
+  render::Figure f;
+  f.title = title;
+  f.width = 1000;
+  const auto t = ch.column("t");
+  auto title_of = [](const std::string& name) {
+    return name == "roll_deg" ? "chassis roll angle" : name == "yaw_rate_deg_s" ? "yaw rate" : "lateral acceleration at the chassis COM";
+  };
+  auto panel = [&](const std::string& name, const std::string& label) {
+    render::Panel p;
+    p.title = title_of(name);
+    p.x.label = "time [s]";
+    p.y.label = label;
+    p.legend = false;
+    p.series.push_back({name, t, ch.column(name)});
+    f.panels.push_back(p);
+  };
+  panel("roll_deg", "[deg] (+ right side down)");
+  panel("yaw_rate_deg_s", "[deg/s] (+ left)");
+  panel("lateral_acceleration_m_s2", "[m/s^2] (+ left)");
+  fs::create_directories(path.parent_path());
+  render::write_figure_png(path.string(), f);
+}
+
 int run(const Options& o) {
   Diagnostics diag;
   std::unique_ptr<Scene> scene;
@@ -59,6 +103,7 @@ int run(const Options& o) {
   }
   const fs::path dir = o.out.empty() ? fs::path("out") / scene->name : fs::path(o.out);
   std::vector<std::unique_ptr<OutputSink>> sinks;
+  VehicleChannels* channels = nullptr;
   try {
     fs::create_directories(dir);
     write_scene_copy(o.scene, *scene, (dir / "scene.yaml").string());
@@ -66,6 +111,14 @@ int run(const Options& o) {
     if (out.all_bodies || !out.bodies.empty()) sinks.push_back(std::make_unique<BodiesCsv>(*model, out, (dir / "bodies.csv").string()));
     if (out.all_joints || !out.joints.empty()) sinks.push_back(std::make_unique<JointsCsv>(*model, out, (dir / "joints.csv").string()));
     if (!out.points.empty()) sinks.push_back(std::make_unique<PointsCsv>(*model, out, (dir / "points.csv").string()));
+    if (out.channels) {
+      auto ch = std::make_unique<VehicleChannels>(*sim, (dir / "channels.csv").string());
+      channels = ch.get();
+      sinks.push_back(std::move(ch));
+    }
+  } catch (const InputError& e) {
+    std::cerr << e.what() << "\n";
+    return kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "loopsim: error: " << e.what() << "\n";
     return kExitFailed;
@@ -96,6 +149,33 @@ int run(const Options& o) {
     std::fprintf(stderr, "\r  t = %8.4f s / %g s   real-time factor %7.3g   ETA %6.1f s ", t, T, rtf, eta);
   };
   const int rank = constraint_rank(*model, state.q, MobilityOptions{}.rank_tolerance);
+  // The settled initial state of a vehicle: ride height and wheel loads (before the run moves it).
+  nlohmann::ordered_json initial_report;
+  std::string initial_note;
+  if (channels) {
+    const auto row = channels->evaluate(0.0, state.q, state.v, state.z);
+    const auto& cols = VehicleChannels::columns();
+    auto at = [&](const std::string& c) { return row[std::find(cols.begin(), cols.end(), c) - cols.begin()]; };
+    const ChassisRef cref = make_chassis_ref(*model, *scene, scene->outputs.where, "outputs.channels");
+    const double com_height = body_position(state.q, cref.body).z() - scene->tires.road_height;
+    const double frame_height = (body_pose(state.q, cref.body) * cref.X_BC).p.z() - scene->tires.road_height;
+    initial_report["chassis_com_height_m"] = com_height;
+    initial_report["chassis_frame_height_m"] = frame_height;
+    std::ostringstream n;
+    n.precision(5);
+    n << "  initial state" << (sim->equilibrium() ? " (static equilibrium, " + std::to_string(sim->equilibrium()->iterations) + " Newton steps)" : std::string())
+      << ": chassis COM " << com_height << " m and chassis frame " << frame_height << " m above the road; wheel loads";
+    for (const char* w : {"fl", "fr", "rl", "rr"}) {
+      const double fz = at(std::string("fz_") + w + "_n");
+      initial_report[std::string("fz_") + w + "_n"] = fz;
+      n << " " << w << " " << std::llround(fz) << " N";
+    }
+    if (sim->equilibrium()) {
+      initial_report["equilibrium_iterations"] = sim->equilibrium()->iterations;
+      initial_report["equilibrium_force_residual_n"] = sim->equilibrium()->force_residual;
+    }
+    initial_note = n.str() + ".\n";
+  }
   RunResult r;
   std::string frames_note;
   try {
@@ -148,6 +228,38 @@ int run(const Options& o) {
   j["ngc"] = model->ngc();
   j["ncn"] = model->ncn();
   j["dof"] = model->ngc() - rank;
+  std::string vehicle_note;
+  if (channels) {
+    j["initial_state"] = initial_report;
+    if (scene->steering) {
+      const StepSteerReport iso = step_steer_metrics(*channels);
+      auto& m = j["iso7401"] = nlohmann::ordered_json::object();
+      std::ostringstream n;
+      n.precision(4);
+      n << "  ISO 7401 (from 50 % of the steering input):";
+      for (const auto& [name, r] : iso.channels) {
+        m[name] = {{"t50_s", number_or_null(r.t50)},
+                   {"steady_state", number_or_null(r.steady_state)},
+                   {"response_time_s", number_or_null(r.response_time)},
+                   {"peak_value", number_or_null(r.peak_value)},
+                   {"peak_time_s", number_or_null(r.peak_time)},
+                   {"overshoot", number_or_null(r.overshoot)},
+                   {"settled", r.settled}};
+        if (!r.note.empty()) m[name]["note"] = r.note;
+        n << "\n    " << name << ": steady " << r.steady_state << ", response time " << r.response_time << " s, peak "
+          << r.peak_value << " at " << r.peak_time << " s, overshoot " << 100.0 * r.overshoot << " %"
+          << (r.settled ? "" : " (not settled: " + r.note + ")");
+      }
+      vehicle_note = n.str() + "\n";
+    }
+    try {
+      const fs::path plot = dir / "plots" / (scene->name + ".png");
+      plot_vehicle(*channels, scene->name + ": " + (r.ok ? "" : "FAILED, ") + scene->solver.method + ", " + scene->solver.integrator, plot);
+      vehicle_note += "  plot: " + plot.string() + "\n";
+    } catch (const std::exception& e) {
+      vehicle_note += std::string("  plot not written: ") + e.what() + "\n";
+    }
+  }
   std::ofstream(dir / "summary.json") << j.dump(2) << "\n";
 
   if (!o.quiet) {
@@ -163,7 +275,7 @@ int run(const Options& o) {
         << sci(st.max_velocity_violation) << " (velocities)";
     if (st.energy_tracked)
       rep << "; energy " << st.energy_initial << " J -> " << st.energy_final << " J, max drift " << sci(st.max_energy_drift) << " J";
-    rep << ".\n  outputs in " << dir.string() << "/";
+    rep << ".\n" << initial_note << vehicle_note << "  outputs in " << dir.string() << "/";
     if (!frames_note.empty()) rep << "; " << frames_note;
     rep << "\n";
     std::cout << rep.str();
