@@ -309,7 +309,7 @@ AxisPlan plan_axis(bool log, double min, double max, double pixels, bool along_x
     }
   };
   if (!log) {
-    linear(std::clamp(static_cast<int>(pixels / ((along_x ? 80.0 : 45.0) * scale)), 2, 12));
+    linear(std::clamp(static_cast<int>(pixels / ((along_x ? 80.0 : 40.0) * scale)), 3, 12));
     return a;
   }
   const double l0 = std::log10(min), l1 = std::log10(max), per_decade = pixels / (l1 - l0);
@@ -362,7 +362,7 @@ AxisPlan plan_axis(bool log, double min, double max, double pixels, bool along_x
     a.ticks = std::move(ticks);
     a.labels = std::move(labels);
   } else {
-    linear(std::clamp(static_cast<int>(pixels / ((along_x ? 80.0 : 45.0) * scale)), 2, 6));
+    linear(std::clamp(static_cast<int>(pixels / ((along_x ? 80.0 : 40.0) * scale)), 3, 6));
   }
   if (per_decade >= 40.0)
     for (int k = static_cast<int>(std::floor(l0)); k <= static_cast<int>(std::ceil(l1)); ++k)

@@ -17,6 +17,14 @@ if(benchmark_FOUND AND LOOPSIM_BUILD_BENCHMARKS)
   set_target_properties(loopsim_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 endif()
 
+# The J-turn by stage (constraints, forces, factorize, solve, projection).
+if(benchmark_FOUND AND LOOPSIM_BUILD_BENCHMARKS)
+  add_executable(loopsim_bench_vehicle bench/bench_vehicle.cpp)
+  target_link_libraries(loopsim_bench_vehicle PRIVATE loopsim::core benchmark::benchmark)
+  target_compile_definitions(loopsim_bench_vehicle PRIVATE LOOPSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+  set_target_properties(loopsim_bench_vehicle PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+endif()
+
 # Renderer benchmarks: ms per frame by stage (draw, readback, PNG encoding).
 if(benchmark_FOUND AND LOOPSIM_BUILD_BENCHMARKS)
   add_executable(loopsim_bench_render bench/bench_render.cpp)

@@ -32,3 +32,10 @@ outputs:
   every: 0.01
   channels: true
   bodies: all
+render:
+  enabled: true
+  fps: 30
+  width: 960
+  height: 540
+  camera: {mode: follow, link: chassis, offset: [-6.5, 4.5, 2.6], fov: 45}
+  overlay: {time: true}

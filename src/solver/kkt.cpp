@@ -252,12 +252,16 @@ void KktSolver::solve(const VecX& a, const VecX& b, VecX& x, VecX& y) {
   VecX& dx = dx_;
   VecX& dy = dy_;
   double previous = std::numeric_limits<double>::infinity();
+  // A residual at the rounding level of the right-hand side cannot be reduced further: stop there
+  // instead of paying one more solve to find that it no longer halves.
+  const double floor = 8.0 * std::numeric_limits<double>::epsilon() *
+                       std::max(a.cwiseAbs().maxCoeff(), b_masked_.size() ? b_masked_.cwiseAbs().maxCoeff() : 0.0);
   for (int k = 0; k < 10; ++k) {
     multiply_unregularized(x, y, top, bottom);
     top = a - top;
     bottom = b_masked_ - bottom;
     const double r = std::max(top.cwiseAbs().maxCoeff(), bottom.size() ? bottom.cwiseAbs().maxCoeff() : 0.0);
-    if (!(r < 0.5 * previous) || r == 0.0) break;
+    if (!(r < 0.5 * previous) || r <= floor) break;
     previous = r;
     solve_regularized(top, bottom, dx, dy);
     x += dx;
