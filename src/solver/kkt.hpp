@@ -74,7 +74,7 @@ class KktSolver {
   };
   std::vector<SchurPair> schur_pairs_;
   std::vector<int> perm_;                          // augmented: position of each unknown in K
-  Eigen::SimplicialLDLT<ColSparse, Eigen::Lower, Eigen::NaturalOrdering<int>> ldlt_kkt_;
+  Eigen::SimplicialLDLT<ColSparse, Eigen::Upper, Eigen::NaturalOrdering<int>> ldlt_kkt_;
   Eigen::SimplicialLDLT<ColSparse, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_schur_;
   double delta_ = 0.0, rho_ = 0.0;
   long factorizations_ = 0;
