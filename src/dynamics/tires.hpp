@@ -56,7 +56,11 @@ struct TireContact {
 TireContact tire_contact(const Model& model, const TireSet& set, int k, const VecX& q, const VecX& v, double drive);
 void add_tire_forces(const Model& model, const TireSet& set, const VecX& q, const VecX& v,
                      const std::vector<double>& drive, VecX& Q);
-// ½ k_z δ² summed (the tyres' vertical spring energy; the damping and slip forces have none).
+// ½ k_z δ² summed: the energy stored in the tyres' vertical springs. It is the potential of the
+// vertical force for translations only: the force acts at the contact point P, whose lever arm
+// about the centre is R − δ/|d_z| rather than R, so under rotations the two differ by O(δ/R). The
+// tyres never enter an energy-conservation check (their slip forces do work anyway); this term
+// only completes the mechanical energy that runs report.
 double tire_potential(const Model& model, const TireSet& set, const VecX& q);
 
 }  // namespace loopsim

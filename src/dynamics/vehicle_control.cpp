@@ -31,8 +31,12 @@ std::vector<DriverProfile> make_driver_profiles(const Model& model, const Scene&
   const SteeringSettings& st = *scene.steering;
   const auto it = std::find_if(model.drivers.begin(), model.drivers.end(), [&](const Driver& d) { return d.name == st.driver; });
   if (it == model.drivers.end())
+  {
+    std::string names;
+    for (const Driver& d : model.drivers) names += (names.empty() ? "" : ", ") + d.name;
     throw InputError(st.where, "steering names unknown driver '" + st.driver + "' (the model's <driver> elements: " +
-                                   std::to_string(model.drivers.size()) + ")");
+                                   (names.empty() ? std::string("none") : names) + ")");
+  }
   DriverProfile& p = out[it - model.drivers.begin()];
   // rack (m) = δ_H (°) / ratio / g (°/mm) / 1000
   const double scale = 1.0 / (st.ratio * st.linkage_gain_deg_per_mm * 1000.0);

@@ -455,7 +455,17 @@ class Builder {
       Driver out;
       out.name = d.name;
       out.where = d.where;
-      out.joint = coordinate_joint(d.joint, d.where, what);
+      // Any moving joint or loop with one coordinate can be driven (a rack on a tree joint, a
+      // crank on a loop alike).
+      const auto it = std::find_if(m_.joints.begin(), m_.joints.end(), [&](const Joint& j) { return j.name == d.joint; });
+      if (it == m_.joints.end()) {
+        const bool fixed = std::any_of(spec_.joints.begin(), spec_.joints.end(), [&](const JointSpec& j) { return j.name == d.joint; });
+        throw InputError(d.where, what + (fixed ? " relates joint '" + d.joint + "', which is fixed" : " names unknown joint '" + d.joint + "'"));
+      }
+      if (!has_scalar_coordinate(it->type))
+        throw InputError(d.where, what + " relates joint '" + d.joint + "', which has no single coordinate (it is " +
+                                      std::string(to_string(it->type)) + ")");
+      out.joint = static_cast<int>(it - m_.joints.begin());
       m_.drivers.push_back(out);
     }
   }

@@ -176,6 +176,9 @@ int run(const Options& o) {
     }
     initial_note = n.str() + ".\n";
   }
+  // Mechanical energy (kinetic + the potentials of the active effects) at the start, reported
+  // for every run; its conservation is checked only when the active effects are conservative.
+  const double energy_start = sim->energy(state);
   RunResult r;
   std::string frames_note;
   try {
@@ -220,6 +223,9 @@ int run(const Options& o) {
   j["newton_iterations"] = st.newton_iterations;
   j["max_position_violation"] = st.max_position_violation;
   j["max_velocity_violation"] = st.max_velocity_violation;
+  j["mechanical_energy_initial"] = energy_start;
+  j["mechanical_energy_final"] = sim->energy(state);
+  j["energy_conserved_by_the_effects"] = st.energy_tracked;
   if (st.energy_tracked) {
     j["energy_initial"] = st.energy_initial;
     j["energy_final"] = st.energy_final;
@@ -275,6 +281,9 @@ int run(const Options& o) {
         << sci(st.max_velocity_violation) << " (velocities)";
     if (st.energy_tracked)
       rep << "; energy " << st.energy_initial << " J -> " << st.energy_final << " J, max drift " << sci(st.max_energy_drift) << " J";
+    else
+      rep << "; mechanical energy " << sci(energy_start) << " J -> " << sci(sim->energy(state))
+          << " J (not conserved: the active effects do work)";
     rep << ".\n" << initial_note << vehicle_note << "  outputs in " << dir.string() << "/";
     if (!frames_note.empty()) rep << "; " << frames_note;
     rep << "\n";
