@@ -94,6 +94,20 @@ struct EquilibriumSettings {
   SourceLocation where;
 };
 
+// `reference`: what the run's outputs are compared with (loopsim run reports the error in
+// summary.json; loopsim sweep draws the work-precision diagram from it). Either published or
+// closed-form values written inline (`values`: rows [t, c1, c2, ...]) or a CSV file (`file`,
+// relative to the scene; a header row "t,<columns>..."). The error is the largest absolute
+// difference over the reference rows and columns, the run's output interpolated linearly in t.
+struct ReferenceSettings {
+  std::string output;                  // the run's CSV: bodies | joints | points | channels
+  std::vector<std::string> columns;    // compared columns of that CSV
+  std::vector<std::vector<double>> values;  // inline rows [t, c1, ...]
+  std::string file;                    // or a CSV file (absolute path after parsing)
+  std::string source;                  // where the numbers come from (kept in the reports)
+  SourceLocation where;
+};
+
 struct PointOutput {
   std::string name;
   std::string link;
@@ -109,6 +123,8 @@ struct OutputSettings {
   std::vector<std::string> joints;     // or a list of joint/loop names
   std::vector<PointOutput> points;
   bool channels = false;               // channels.csv (vehicle: needs `vehicle.chassis`)
+  bool all_reactions = false;          // reactions: all
+  std::vector<std::string> reactions;  // or a list of joint/loop names: reactions.csv
   SourceLocation where;
 };
 
@@ -139,6 +155,7 @@ struct Scene {
   std::optional<SpeedControlSettings> speed_control;
   std::optional<AeroSettings> aero;
   EquilibriumSettings equilibrium;
+  std::optional<ReferenceSettings> reference;
   SolverSettings solver;
   OutputSettings outputs;
   RenderSettings render;

@@ -25,8 +25,8 @@ using Keys = std::vector<std::string>;
 
 // The keys of each map with fixed keys, in documentation order (listed by "unknown key" errors).
 const Keys kSceneKeys = {"model",    "duration",      "gravity", "initial", "effects",     "loads",  "vehicle",
-                         "tires",    "steering",      "speed_control", "aero", "equilibrium", "solver", "outputs",
-                         "render"};
+                         "tires",    "steering",      "speed_control", "aero", "equilibrium", "reference", "solver",
+                         "outputs", "render"};
 const Keys kInitialKeys = {"joints", "hold", "velocity"};
 const Keys kVehicleKeys = {"chassis"};
 const Keys kTireKeys = {"model", "road_height"};
@@ -35,6 +35,8 @@ const Keys kSpeedControlKeys = {"speed_km_h", "speed_m_s", "kp", "ki", "driven"}
 const Keys kAeroKeys = {"cd_area", "density"};
 const Keys kEquilibriumKeys = {"enabled", "tolerance", "max_iterations"};
 const Keys kTireModels = {"linear", "bilinear", "fiala", "pacejka"};
+const Keys kReferenceKeys = {"output", "columns", "values", "file", "source"};
+const Keys kReferenceOutputs = {"bodies", "joints", "points", "channels"};
 const Keys kJointInitialKeys = {"position", "velocity"};
 const Keys kLoadKeys = {"joint", "effort", "table"};
 const Keys kSolverKeys = {"method",
@@ -48,7 +50,7 @@ const Keys kSolverKeys = {"method",
                           "projection_stall_factor",
                           "baumgarte_alpha",
                           "baumgarte_beta"};
-const Keys kOutputKeys = {"every", "bodies", "joints", "points", "channels"};
+const Keys kOutputKeys = {"every", "bodies", "joints", "points", "channels", "reactions"};
 const Keys kPointKeys = {"link", "xyz"};
 
 // The names the solver settings may take.
@@ -159,6 +161,7 @@ Level level_at(const Keys& path) {
     if (top == "speed_control") return {true, &kSpeedControlKeys};
     if (top == "aero") return {true, &kAeroKeys};
     if (top == "equilibrium") return {true, &kEquilibriumKeys};
+    if (top == "reference") return {true, &kReferenceKeys};
   }
   if (top == "initial") {
     if (n == 1) return {true, &kInitialKeys};
@@ -317,6 +320,9 @@ class Reader {
           if (v.name() == "max_iterations") s.equilibrium.max_iterations = positive_integer(v.value);
         }
         s.equilibrium.where = where(e);
+      } else if (key == "reference") {
+        s.reference = reference(e.value, base_dir);
+        s.reference->where = where(e);
       } else if (key == "solver") {
         s.solver = solver(e.value);
         s.solver.where = where(e);
@@ -551,6 +557,40 @@ class Reader {
     return sc;
   }
 
+  ReferenceSettings reference(const Field& f, const std::string& base_dir) const {
+    ReferenceSettings r;
+    const Map m = map(f, &kReferenceKeys, "a map of reference settings");
+    const Entry* values = m.find("values");
+    const Entry* file = m.find("file");
+    if (!m.find("output")) fail(f, quote(f.path) + " needs 'output' (bodies, joints, points or channels)");
+    if (!m.find("columns")) fail(f, quote(f.path) + " needs 'columns'");
+    if (!values == !file) fail(f, quote(f.path) + " needs exactly one of 'values' and 'file'");
+    for (const Entry& e : m.entries) {
+      const std::string& key = e.name();
+      if (key == "output") r.output = choice(e.value, "output", kReferenceOutputs);
+      if (key == "columns") r.columns = names(e.value);
+      if (key == "source") r.source = text(e.value, "a text");
+      if (key == "file") {
+        const fs::path path = text(e.value, "a file path");
+        r.file = (path.is_absolute() ? path : fs::path(base_dir) / path).string();
+      }
+    }
+    if (r.columns.empty()) fail(m.find("columns")->value, quote(f.path + ".columns") + " needs at least one column");
+    if (values) {
+      const std::vector<Field> rows = list(values->value, "a list of rows [t, values...]");
+      if (rows.empty()) fail(values->value, quote(values->value.path) + " needs at least one row");
+      for (const Field& row : rows) {
+        if (!row.node.IsSequence() || row.node.size() != r.columns.size() + 1)
+          fail_type(row, "a row [t, " + std::to_string(r.columns.size()) + " values]");
+        std::vector<double> v;
+        for (const Field& cell : items(row)) v.push_back(number(cell));
+        if (!r.values.empty() && v[0] <= r.values.back()[0]) fail(row, quote(row.path) + ": times must increase strictly");
+        r.values.push_back(std::move(v));
+      }
+    }
+    return r;
+  }
+
   SolverSettings solver(const Field& f) const {
     SolverSettings s;
     for (const Entry& e : map(f, &kSolverKeys, "a map of solver settings").entries) {
@@ -596,6 +636,8 @@ class Reader {
         for (const Entry& p : map(e.value, nullptr, "a map of point names").entries) o.points.push_back(point(p));
       else if (key == "channels")
         o.channels = boolean(e.value);
+      else if (key == "reactions")
+        selection(e.value, o.all_reactions, o.reactions);
     }
     return o;
   }
