@@ -12,7 +12,7 @@ tires:
 steering:
   driver: steering
   ratio: 16                       # handwheel : road wheel [A] (vehicle-data.md §7)
-  linkage_gain_deg_per_mm: -0.2729  # mean road-wheel angle per rack travel at design height [D]
+  linkage_gain_deg_per_mm: -0.2729  # mean road-wheel angle per rack travel [D]; at the static ride height (tests/vehicle)
   handwheel_deg: [[0.0, 0.0], [2.0, 0.0], [2.2, 45.0]]
 speed_control:
   speed_km_h: 80
