@@ -67,5 +67,14 @@ TEST(Golden, SpatialSliderCrank) {
   golden("spatial_slider_crank", test::models("examples/spatial_slider_crank.urdf"), {}, c);
 }
 
+// The full vehicle at its design pose (meshes through assimp: body shell, windows, tyres with
+// their tread, spoked rims; primitives for the links), seen from the front left.
+TEST(Golden, Vehicle) {
+  Camera c;
+  c.eye = Vec3(3.2, 3.6, 1.9);
+  c.target = Vec3(-1.3, 0.0, 0.45);
+  golden("vehicle", test::models("vehicle/vehicle_18.urdf"), {}, c);
+}
+
 }  // namespace
 }  // namespace loopsim::render
