@@ -250,6 +250,16 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
     ze = yy.tail(nz);
     c.sink->sample(tt, qe, ve, ze);
   };
+  // Why a projection stopped: near the tolerance, rounding (a tolerance the model cannot reach in
+  // double precision); far above it, constraints that no nearby pose satisfies (a driver pushing
+  // past the mechanism's reach, a singular position crossed with too large a step).
+  auto stall_hint = [&](const ProjectionResult& p) -> std::string {
+    if (!p.stagnated) return "";
+    if (p.violation <= 1e4 * projection_.tolerance)
+      return "; pi stopped decreasing: projection_tolerance is below the rounding floor of this model, raise it";
+    return "; pi stopped decreasing far above the tolerance: the constraints cannot be met near this pose (a driver or "
+           "load pulling the mechanism past its reach, or a singular position crossed with too large a step)";
+  };
   auto fail = [&](const std::string& why) {
     res.ok = false;
     res.failure = "t = " + fmt(t, 6) + " s: " + why;
@@ -284,7 +294,7 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
         else if (!pp.converged) {
           fail("position projection (Eq. 17) did not converge in " + std::to_string(pp.iterations) + " iterations: pi = " +
                fmt(pp.violation) + ", worst " + (pp.worst_row >= 0 ? model_.row_labels[pp.worst_row] : std::string("row")) +
-               (pp.stagnated ? "; pi stopped decreasing: projection_tolerance is below the rounding floor of this model, raise it" : ""));
+               stall_hint(pp));
           break;
         }
         const ProjectionResult pv = project_velocities(model_, q, v, dynamics_->kkt(), dynamics_->workspace(), projection_);
@@ -294,7 +304,7 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
         else if (!pv.converged) {
           fail("velocity projection (Eq. 21) did not converge: pi = " + fmt(pv.violation) + ", worst " +
                (pv.worst_row >= 0 ? model_.row_labels[pv.worst_row] : std::string("row")) +
-               (pv.stagnated ? "; pi stopped decreasing: projection_tolerance is below the rounding floor of this model, raise it" : ""));
+               stall_hint(pv));
           break;
         }
         st.max_position_violation = std::max(st.max_position_violation, pp.violation);
