@@ -108,6 +108,17 @@ std::vector<double> tire_drive_forces(const Model& model, const Effects& effects
   return drive;
 }
 
+std::vector<double> time_breakpoints(const Effects& effects) {
+  std::vector<double> t;
+  for (const DriverProfile& d : effects.drivers)
+    for (const auto& row : d.table) t.push_back(row.first);
+  for (const JointLoad& l : effects.loads)
+    for (const auto& row : l.table) t.push_back(row.first);
+  std::sort(t.begin(), t.end());
+  t.erase(std::unique(t.begin(), t.end()), t.end());
+  return t;
+}
+
 void aux_derivative(const Effects& effects, const VecX& q, const VecX& v, VecX& zdot) {
   zdot.resize(effects.aux_size());
   if (effects.speed_control) zdot(0) = effects.speed_control->error(q, v);

@@ -64,6 +64,10 @@ void set_driver_motion(const Effects& effects, double t, ConstraintWorkspace& ws
 // the active effects.
 void generalized_forces(const Model& model, const Effects& effects, double t, const VecX& q, const VecX& v, const VecX& z,
                         VecX& Q);
+// The times where an input table has a corner (steering and load table rows), ascending: the
+// step loop lands on each, so that a jump of a driver's rate or of a load's slope happens there
+// and not somewhere inside a step.
+std::vector<double> time_breakpoints(const Effects& effects);
 // ż of the auxiliary states.
 void aux_derivative(const Effects& effects, const VecX& q, const VecX& v, VecX& zdot);
 // The drive force on each tyre (empty without speed control or tyres).

@@ -257,8 +257,9 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
     if (!p.stagnated) return "";
     if (p.violation <= 1e4 * projection_.tolerance)
       return "; pi stopped decreasing: projection_tolerance is below the rounding floor of this model, raise it";
-    return "; pi stopped decreasing far above the tolerance: the constraints cannot be met near this pose (a driver or "
-           "load pulling the mechanism past its reach, or a singular position crossed with too large a step)";
+    return "; pi stopped decreasing far above the tolerance: no nearby pose meets the constraints (a step too large "
+           "for the dynamics, a driver or load pulling the mechanism past its reach, or a singular position crossed "
+           "with too large a step)";
   };
   auto fail = [&](const std::string& why) {
     res.ok = false;
@@ -272,11 +273,27 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
       c.next = 1;
     }
     double last_progress = 0.0;
+    // Input-table corners inside (0, T): the steps land on each (see time_breakpoints).
+    std::vector<double> breaks;
+    for (double b : time_breakpoints(effects_))
+      if (b > 0.0 && b < T * (1 - 1e-12)) breaks.push_back(b);
+    size_t next_break = 0;
+    VecX y_raw, f_raw;
     while (t < T * (1 - 1e-12)) {
       const double t0 = t;
       const VecX y0 = y, f0 = integrator->derivative();
-      integrator->step(sys, t, y, T - t);
+      while (next_break < breaks.size() && breaks[next_break] <= t * (1 + 1e-12)) ++next_break;
+      const double target = next_break < breaks.size() ? breaks[next_break] : T;
+      integrator->step(sys, t, y, target - t);
+      const bool at_break = next_break < breaks.size() && target - t < 1e-12 * std::max(1.0, target);
+      if (at_break) t = target;
       if (T - t < 1e-12 * T) t = T;  // land exactly on the end time
+      // At a corner the projections below apply the jump of the drivers' rates: samples before
+      // the corner are interpolated towards the state the step reached, before the jump.
+      if (at_break) {
+        y_raw = y;
+        sys.rhs(t, y_raw, f_raw);
+      }
       if (!y.allFinite()) {
         fail("the state is not finite (NaN or infinity)");
         break;
@@ -313,7 +330,10 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
         measure(t, q, v);
       }
       y << q, v, z;
-      integrator->accepted(sys, t, y);
+      if (at_break)
+        integrator->restart(sys, t, y);
+      else
+        integrator->accepted(sys, t, y);
       if (st.energy_tracked) {
         state.q = q;
         state.v = v;
@@ -323,7 +343,9 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
       // Samples whose times fall in (t0, t], on each sink's clock.
       for (Clock& c : clocks)
         for (double tr = c.next * c.period; tr <= t * (1 + 1e-12) && tr <= T * (1 + 1e-12); tr = ++c.next * c.period)
-          emit(c, std::min(tr, T), hermite(std::min(tr, t), t0, y0, f0, t, y, integrator->derivative()));
+          emit(c, std::min(tr, T),
+               at_break && tr < t * (1 - 1e-12) ? hermite(tr, t0, y0, f0, t, y_raw, f_raw)
+                                                : hermite(std::min(tr, t), t0, y0, f0, t, y, integrator->derivative()));
       if (progress) {
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
         if (wall - last_progress > 0.2) {

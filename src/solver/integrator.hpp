@@ -49,6 +49,9 @@ class Integrator {
   // Called once before the first step, and after every accepted step once the driver has
   // projected y (y may differ from what step() produced). Evaluates f(t, y) as needed.
   virtual void accepted(const OdeSystem& sys, double t, const VecX& y) = 0;
+  // Like accepted(), at a point where f or the state jumps (a knot of an input table): methods
+  // with a history start afresh there instead of interpolating across the discontinuity.
+  virtual void restart(const OdeSystem& sys, double t, const VecX& y) { accepted(sys, t, y); }
   // f(t, y) at the last accepted point (for dense output).
   virtual const VecX& derivative() const = 0;
   const IntegratorStats& stats() const { return stats_; }

@@ -242,6 +242,11 @@ class Abm final : public IntegratorBase {
     }
   }
 
+  void restart(const OdeSystem& sys, double t, const VecX& y) override {
+    count_ = 0;  // forget the history: accepted() starts the method at order 1 from here
+    accepted(sys, t, y);
+  }
+
   double step(const OdeSystem& sys, double& t, VecX& y, double h_limit) override {
     begin_step(sys, t, y, h_limit);
     const double h_cap = std::min(h_limit, opt_.h_max);

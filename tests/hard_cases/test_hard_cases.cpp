@@ -305,8 +305,8 @@ TEST(HardCases, RackPushedPastTheLinkageFailsWithTimeAndConstraint) {
   EXPECT_EQ(r.status, 1) << r.err;
   EXPECT_NE(r.err.find("t = "), std::string::npos) << r.err;
   EXPECT_TRUE(r.err.find("loop '") != std::string::npos || r.err.find("driver '") != std::string::npos) << r.err;
-  // The message says what is wrong: the constraints cannot be met, not a tolerance below rounding.
-  EXPECT_NE(r.err.find("cannot be met"), std::string::npos) << r.err;
+  // The message says what is wrong: no pose meets the constraints, not a tolerance below rounding.
+  EXPECT_NE(r.err.find("no nearby pose meets the constraints"), std::string::npos) << r.err;
   std::ifstream csv(out / "channels.csv");
   std::string header, line;
   ASSERT_TRUE(std::getline(csv, header));
