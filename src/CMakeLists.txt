@@ -26,7 +26,9 @@ add_library(loopsim_core
   dynamics/iso7401.cpp
   sim/simulation.cpp
   sim/vehicle_channels.cpp
+  sim/reactions.cpp
   io/csv_outputs.cpp
+  io/reference_error.cpp
 )
 add_library(loopsim::core ALIAS loopsim_core)
 target_include_directories(loopsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -15,7 +15,9 @@
 #include "dynamics/iso7401.hpp"
 #include "frames.hpp"
 #include "io/csv_outputs.hpp"
+#include "io/reference_error.hpp"
 #include "render/plot.hpp"
+#include "sim/reactions.hpp"
 #include "sim/vehicle_channels.hpp"
 #include "parse/scene_yaml.hpp"
 #include "parse/urdf.hpp"
@@ -111,6 +113,8 @@ int run(const Options& o) {
     if (out.all_bodies || !out.bodies.empty()) sinks.push_back(std::make_unique<BodiesCsv>(*model, out, (dir / "bodies.csv").string()));
     if (out.all_joints || !out.joints.empty()) sinks.push_back(std::make_unique<JointsCsv>(*model, out, (dir / "joints.csv").string()));
     if (!out.points.empty()) sinks.push_back(std::make_unique<PointsCsv>(*model, out, (dir / "points.csv").string()));
+    if (out.all_reactions || !out.reactions.empty())
+      sinks.push_back(std::make_unique<ReactionsCsv>(*sim, (dir / "reactions.csv").string()));
     if (out.channels) {
       auto ch = std::make_unique<VehicleChannels>(*sim, (dir / "channels.csv").string());
       channels = ch.get();
@@ -266,6 +270,30 @@ int run(const Options& o) {
       vehicle_note += std::string("  plot not written: ") + e.what() + "\n";
     }
   }
+  // The scene's reference block: the largest deviation of the outputs from the published or
+  // closed-form values (the CSV rows are flushed as written, so they are complete here).
+  std::string reference_note, reference_failure;
+  if (scene->reference && r.ok) {
+    try {
+      const ReferenceError e = compare_with_reference(*scene->reference, dir.string());
+      auto& re = j["reference_error"] = nlohmann::ordered_json::object();
+      re["max_abs"] = number_or_null(e.max_abs);
+      re["worst_column"] = e.worst_column;
+      re["worst_t"] = number_or_null(e.worst_t);
+      re["source"] = e.source;
+      re["output"] = e.output;
+      re["rows"] = e.rows;
+      re["columns"] = e.columns;
+      if (!scene->reference->file.empty()) re["file"] = fs::absolute(scene->reference->file).lexically_normal().string();
+      reference_note = "  reference: max abs error " + sci(e.max_abs) + " (" + e.worst_column + " at t = " + sci(e.worst_t) + " s; " +
+                       std::to_string(e.rows) + " rows x " + std::to_string(e.columns) + " columns of " + e.output + ".csv) against " +
+                       e.source + ".\n";
+    } catch (const InputError& e) {
+      j["reference_error"] = {{"failure", e.what()}};
+      reference_failure = e.what();
+      reference_note = "  reference: not compared (" + reference_failure + ").\n";
+    }
+  }
   std::ofstream(dir / "summary.json") << j.dump(2) << "\n";
 
   if (!o.quiet) {
@@ -284,7 +312,7 @@ int run(const Options& o) {
     else
       rep << "; mechanical energy " << sci(energy_start) << " J -> " << sci(sim->energy(state))
           << " J (not conserved: the active effects do work)";
-    rep << ".\n" << initial_note << vehicle_note << "  outputs in " << dir.string() << "/";
+    rep << ".\n" << initial_note << vehicle_note << reference_note << "  outputs in " << dir.string() << "/";
     if (!frames_note.empty()) rep << "; " << frames_note;
     rep << "\n";
     std::cout << rep.str();
@@ -292,6 +320,10 @@ int run(const Options& o) {
   if (!r.ok) {
     std::cerr << o.scene << ": error: the simulation failed at " << r.failure << "\n";
     return kExitFailed;
+  }
+  if (!reference_failure.empty()) {
+    std::cerr << reference_failure << "\n";
+    return kExitBadInput;
   }
   return kExitOk;
 }

@@ -1,0 +1,13 @@
+# ADAMS test_Distance_Case01 (see README.md): a point-like pendulum 2 m from the origin on a distance
+# constraint, released at (0, 2, 0) at rest (it swings in the y-z plane without turning).
+model: Distance.urdf
+duration: 5.0
+gravity: [0, 0, -9.80665]
+effects: [gravity]
+solver: {method: mlp, integrator: dopri5, tolerance: 1.0e-10, step: 1.0e-3, projection_tolerance: 1.0e-12}
+outputs:
+  every: 0.01
+  bodies: [pendulum]
+  points:
+    cm: {link: pendulum, xyz: [0, 0, 0]}
+  reactions: [distance]
