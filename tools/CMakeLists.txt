@@ -3,6 +3,7 @@ add_executable(loopsim
   loopsim/check.cpp
   loopsim/run.cpp
   loopsim/render.cpp
+  loopsim/sweep.cpp
   loopsim/frames.cpp
 )
 target_link_libraries(loopsim PRIVATE loopsim::core loopsim::render CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads)

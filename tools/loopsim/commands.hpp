@@ -14,5 +14,6 @@ constexpr int kExitBadInput = 2;  // the input is wrong: FILE:LINE: error: ...
 std::function<int()> add_check(CLI::App& app);
 std::function<int()> add_run(CLI::App& app);
 std::function<int()> add_render(CLI::App& app);
+std::function<int()> add_sweep(CLI::App& app);
 
 }  // namespace loopsim::cli

@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
   auto check = loopsim::cli::add_check(app);
   auto run = loopsim::cli::add_run(app);
   auto render = loopsim::cli::add_render(app);
+  auto sweep = loopsim::cli::add_sweep(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("check")) return check();
     if (app.got_subcommand("run")) return run();
     if (app.got_subcommand("render")) return render();
+    if (app.got_subcommand("sweep")) return sweep();
   } catch (const std::exception& e) {
     std::cerr << "loopsim: error: " << e.what() << "\n";
     return loopsim::cli::kExitFailed;

@@ -1,0 +1,1138 @@
+// loopsim sweep SCENE.yaml [--grid KEY=V1,V2,...]... [--jobs N] [--out DIR] [--plan-only] [--set KEY=V]...
+// loopsim sweep --collect DIR... [--out DIR]
+//
+// Work-precision sweeps: the Cartesian product of the --grid values, each grid point one
+// `loopsim run` process (this executable, /proc/self/exe), at most --jobs at once; the error of
+// every run against the scene's `reference` block, or else against a reference run made here at
+// much tighter settings; DIR/sweep.csv, DIR/work_precision.png (CPU time against error, log-log)
+// and the Pareto front (the cheapest run reaching each decade of accuracy).
+//
+// Beyond one machine: --plan-only writes DIR/jobs.txt (one shell command per line, for GNU
+// parallel), DIR/sweep.sbatch (a Slurm job array over those lines) and DIR/plan.json, and
+// `--collect DIR` builds the same table, diagram and front from the finished run folders.
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "commands.hpp"
+#include "io/reference_error.hpp"
+#include "parse/scene_yaml.hpp"
+#include "render/plot.hpp"
+
+extern char** environ;
+
+namespace loopsim::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::ordered_json;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+const std::string kTolerance = "solver.tolerance";
+const std::string kStep = "solver.step";
+
+// Bad command-line input: one line on stderr, exit 2.
+struct BadInput : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct Options {
+  std::string scene;
+  std::vector<std::string> grid;
+  std::vector<std::string> sets;
+  std::vector<std::string> reference_sets;
+  int jobs = 0;
+  std::string out;
+  bool plan_only = false;
+  std::vector<std::string> collect;
+};
+
+std::string fmt(double x, int precision = 3) {
+  if (!std::isfinite(x)) return std::isnan(x) ? "-" : (x > 0 ? "inf" : "-inf");
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*g", precision, x);
+  return b;
+}
+
+std::string join(const std::vector<std::string>& v, const std::string& sep) {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
+  return s;
+}
+
+bool is_fixed_step(const std::string& integrator) { return integrator == "rk4" || integrator == "implicit"; }
+
+// ---------------------------------------------------------------------------------------------
+// The grid
+
+struct GridAxis {
+  std::string key;
+  std::vector<std::string> values;
+};
+
+// A strictly positive finite number, or nullopt.
+std::optional<double> positive_number(const std::string& s) {
+  if (s.empty()) return std::nullopt;
+  char* end = nullptr;
+  const double x = std::strtod(s.c_str(), &end);
+  if (*end != '\0' || !std::isfinite(x) || !(x > 0)) return std::nullopt;
+  return x;
+}
+
+// "1e-03", "3e-05", "2.5e-07": a value of a log range, written without rounding noise.
+std::string decade_text(double mantissa, int exponent) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.10g", mantissa);
+  char e[16];
+  std::snprintf(e, sizeof e, "e%s%02d", exponent < 0 ? "-" : "+", std::abs(exponent));
+  std::string s = std::string(b) + e;
+  if (s.find("e+") != std::string::npos) s.erase(s.find("e+") + 1, 1);  // "1e03", not "1e+03"
+  return s;
+}
+
+// KEY=V1,V2,... or KEY=HI:LO (every decade from HI down to LO).
+GridAxis parse_grid(const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw BadInput("--grid '" + text + "': not of the form KEY=V1,V2,... or KEY=HI:LO");
+  GridAxis a;
+  a.key = text.substr(0, eq);
+  const std::string spec = text.substr(eq + 1);
+  if (spec.empty()) throw BadInput("--grid '" + text + "': no values");
+  const auto colon = spec.find(':');
+  if (colon != std::string::npos && spec.find(',') == std::string::npos) {
+    const auto hi = positive_number(spec.substr(0, colon));
+    const auto lo = positive_number(spec.substr(colon + 1));
+    if (!hi || !lo)
+      throw BadInput("--grid '" + text + "': a range HI:LO needs two positive numbers (e.g. 1e-3:1e-10)");
+    if (!(*hi > *lo)) throw BadInput("--grid '" + text + "': a range HI:LO needs HI > LO (it runs from HI down to LO by decades)");
+    int e0 = static_cast<int>(std::floor(std::log10(*hi)));
+    double m = *hi / std::pow(10.0, e0);
+    if (m >= 9.9999999999) m /= 10, ++e0;
+    if (m < 1.0 - 1e-12) m *= 10, --e0;
+    m = std::round(m * 1e9) / 1e9;
+    for (int k = 0;; ++k) {
+      const double v = m * std::pow(10.0, e0 - k);
+      if (v < *lo * (1 - 1e-9)) break;
+      a.values.push_back(decade_text(m, e0 - k));
+      if (a.values.size() > 60) throw BadInput("--grid '" + text + "': more than 60 decades");
+    }
+    return a;
+  }
+  // Commas inside brackets belong to a value: gravity=[0,0,-9.81],[0,0,-1.62] is two values.
+  std::string v;
+  int depth = 0;
+  for (size_t i = 0; i <= spec.size(); ++i) {
+    const char c = i < spec.size() ? spec[i] : ',';
+    if (c == '[' || c == '{') ++depth;
+    if (c == ']' || c == '}') --depth;
+    if (c == ',' && depth <= 0) {
+      if (v.empty()) throw BadInput("--grid '" + text + "': an empty value in the list");
+      a.values.push_back(v);
+      v.clear();
+    } else {
+      v += c;
+    }
+  }
+  if ((a.key == kTolerance || a.key == kStep))
+    for (const std::string& v : a.values)
+      if (!positive_number(v)) throw BadInput("--grid '" + text + "': " + a.key + " values must be positive numbers ('" + v + "' is not)");
+  return a;
+}
+
+// The steps of the fixed-step integrators (rk4, implicit) for a tolerance grid without an explicit
+// solver.step grid: the loosest tolerance gets 1e-2 s, the next 5e-3, then 2e-3, 1e-3, 5e-4, ...
+double mapped_step(size_t rank) {
+  static const double m[3] = {1.0, 0.5, 0.2};
+  return m[rank % 3] * std::pow(10.0, -2.0 - static_cast<double>(rank / 3));
+}
+
+std::string step_text(double h) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", h);
+  return b;
+}
+
+std::string sanitize(const std::string& s) {
+  std::string r;
+  for (char c : s) r += (std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '+') ? c : '-';
+  return r;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The plan: what runs, where, with which settings
+
+struct RunSpec {
+  std::string id;
+  fs::path dir;                              // absolute
+  std::vector<std::string> settings;         // the grid's --set values (after the fixed ones)
+  std::map<std::string, std::string> values;  // column -> value ("" = not set for this run)
+};
+
+struct Plan {
+  fs::path base;                             // DIR
+  std::string scene;                         // absolute
+  std::vector<std::string> sets;             // fixed --set values, before every run's settings
+  std::vector<GridAxis> grid;
+  std::vector<std::string> columns;          // grid keys in sweep.csv (solver.step added when mapped)
+  std::vector<RunSpec> runs;
+  bool scene_reference = false;              // errors from the scene's reference block
+  std::optional<RunSpec> reference_run;      // else from this run
+  std::string reference_output;              // ... compared on this CSV
+  std::string reference_description;
+  std::string step_note;                     // how fixed-step integrators got their steps
+  fs::path exe;
+};
+
+const char* kStepMapping =
+    "fixed-step integrators (rk4, implicit) do not use solver.tolerance: with a tolerance grid and no solver.step grid, "
+    "the k-th loosest tolerance runs them at solver.step = 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, ... s (k = 1, 2, ...); "
+    "an explicit --grid solver.step=... is used for them instead, and only for them";
+
+std::vector<std::string> run_argv(const Plan& p, const RunSpec& r) {
+  std::vector<std::string> a = {p.exe.string(), "run", p.scene, "--out", r.dir.string(), "--quiet"};
+  for (const auto& s : p.sets) a.insert(a.end(), {"--set", s});
+  for (const auto& s : r.settings) a.insert(a.end(), {"--set", s});
+  return a;
+}
+
+std::string shell_quote(const std::string& s) {
+  bool plain = !s.empty();
+  for (char c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || std::string("_./=:,+-@%").find(c) != std::string::npos)) plain = false;
+  if (plain) return s;
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string job_line(const Plan& p, const RunSpec& r) {
+  std::vector<std::string> q;
+  for (const auto& a : run_argv(p, r)) q.push_back(shell_quote(a));
+  const std::string d = shell_quote(r.dir.string());
+  return "rm -rf " + d + " && mkdir -p " + d + " && " + join(q, " ") + " > " + shell_quote((r.dir / "log.txt").string()) + " 2>&1";
+}
+
+// The scene with the fixed sets and `more`; InputError as bad input naming what caused it.
+Scene parse_with(const Options& o, const std::vector<std::string>& more, const std::string& culprit) {
+  std::vector<std::string> sets = o.sets;
+  sets.insert(sets.end(), more.begin(), more.end());
+  try {
+    return parse_scene_file(o.scene, sets);
+  } catch (const InputError& e) {
+    if (culprit.empty() || e.where().file != "--set") throw BadInput(e.what());
+    throw BadInput(culprit + ": " + e.message());
+  }
+}
+
+// The first CSV output of a scene: points, then joints, channels, bodies ("" when none).
+std::string first_csv_output(const Scene& s) {
+  if (!s.outputs.points.empty()) return "points";
+  if (s.outputs.all_joints || !s.outputs.joints.empty()) return "joints";
+  if (s.outputs.channels) return "channels";
+  if (s.outputs.all_bodies || !s.outputs.bodies.empty()) return "bodies";
+  return "";
+}
+
+Plan make_plan(const Options& o) {
+  Plan p;
+  std::error_code ec;
+  p.exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw std::runtime_error("cannot find this executable through /proc/self/exe: " + ec.message());
+  if (!fs::exists(o.scene)) throw BadInput(o.scene + ": error: no such scene file");
+  p.scene = fs::absolute(o.scene).lexically_normal().string();
+  p.sets = o.sets;
+  const Scene base = parse_with(o, {}, "");  // the scene and the fixed --set values
+  p.base = fs::absolute(o.out.empty() ? fs::path("out") / (base.name + "_sweep") : fs::path(o.out)).lexically_normal();
+
+  std::set<std::string> keys;
+  for (const std::string& g : o.grid) {
+    GridAxis a = parse_grid(g);
+    if (!keys.insert(a.key).second) throw BadInput("--grid: the key '" + a.key + "' is given twice");
+    // Every value alone on the scene: unknown keys and bad values name their --grid.
+    for (const std::string& v : a.values) parse_with(o, {a.key + "=" + v}, "--grid '" + g + "'");
+    p.grid.push_back(std::move(a));
+  }
+
+  const GridAxis* tol = nullptr;
+  const GridAxis* step = nullptr;
+  std::vector<const GridAxis*> series;
+  for (const auto& a : p.grid) {
+    if (a.key == kTolerance)
+      tol = &a;
+    else if (a.key == kStep)
+      step = &a;
+    else
+      series.push_back(&a);
+  }
+  for (const auto& a : p.grid) p.columns.push_back(a.key);
+
+  // Ranks of the tolerances, loosest first (for the fixed-step mapping).
+  std::vector<double> tol_sorted;
+  if (tol)
+    for (const auto& v : tol->values) tol_sorted.push_back(*positive_number(v));
+  std::sort(tol_sorted.begin(), tol_sorted.end(), std::greater<>());
+  auto tol_rank = [&](const std::string& v) {
+    return static_cast<size_t>(std::find(tol_sorted.begin(), tol_sorted.end(), *positive_number(v)) - tol_sorted.begin());
+  };
+
+  // Cartesian product of the series axes (first axis slowest), then the accuracy axis each
+  // integrator uses.
+  struct Point {
+    std::vector<std::string> settings;
+    std::map<std::string, std::string> values;
+    std::vector<std::string> id_parts;
+  };
+  std::vector<Point> points;
+  std::vector<size_t> idx(series.size(), 0);
+  bool mapped = false, any_fixed = false;
+  for (bool more = true; more;) {
+    Point base_point;
+    for (size_t i = 0; i < series.size(); ++i) {
+      const std::string& v = series[i]->values[idx[i]];
+      base_point.settings.push_back(series[i]->key + "=" + v);
+      base_point.values[series[i]->key] = v;
+      base_point.id_parts.push_back(sanitize(v));
+    }
+    const Scene sc = parse_with(o, base_point.settings, "--grid (" + join(base_point.settings, " ") + ")");
+    const bool fixed = is_fixed_step(sc.solver.integrator);
+    any_fixed = any_fixed || fixed;
+    std::vector<std::pair<std::string, std::string>> accuracy;  // (key, value)
+    if (fixed && step)
+      for (const auto& v : step->values) accuracy.push_back({kStep, v});
+    else if (fixed && tol) {
+      for (const auto& v : tol->values) accuracy.push_back({kStep, step_text(mapped_step(tol_rank(v)))});
+      mapped = true;
+    } else if (!fixed && tol)
+      for (const auto& v : tol->values) accuracy.push_back({kTolerance, v});
+    if (accuracy.empty()) accuracy.push_back({"", ""});
+    for (const auto& [k, v] : accuracy) {
+      Point pt = base_point;
+      if (!k.empty()) {
+        pt.settings.push_back(k + "=" + v);
+        pt.values[k] = v;
+        pt.id_parts.push_back((k == kStep ? "h" : "tol") + sanitize(v));
+        parse_with(o, pt.settings, "--grid (" + join(pt.settings, " ") + ")");
+      }
+      points.push_back(std::move(pt));
+    }
+    // Next combination.
+    more = false;
+    for (size_t i = series.size(); i-- > 0;) {
+      if (++idx[i] < series[i]->values.size()) {
+        more = true;
+        break;
+      }
+      idx[i] = 0;
+    }
+  }
+  if (mapped && !step) {
+    p.columns.push_back(kStep);
+    p.step_note = kStepMapping;
+  } else if (step && !any_fixed) {
+    p.step_note = "the solver.step grid is not used: it applies to the fixed-step integrators (rk4, implicit) only, and no run uses one";
+  } else if (step && tol) {
+    p.step_note = "solver.step grid for the fixed-step integrators (rk4, implicit), solver.tolerance grid for the adaptive ones";
+  }
+  const size_t width = std::max<size_t>(3, std::to_string(points.size()).size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    std::string n = std::to_string(i + 1);
+    n.insert(0, width - n.size(), '0');
+    RunSpec r;
+    r.id = n + (points[i].id_parts.empty() ? "" : "_" + join(points[i].id_parts, "_"));
+    r.dir = p.base / "runs" / r.id;
+    r.settings = points[i].settings;
+    for (const auto& c : p.columns) r.values[c] = points[i].values.count(c) ? points[i].values.at(c) : "";
+    p.runs.push_back(std::move(r));
+  }
+
+  // The reference: the scene's block, or a run at much tighter settings.
+  if (base.reference) {
+    if (!o.reference_sets.empty())
+      throw BadInput("--reference-set: the scene has a reference block, so the sweep makes no reference run");
+    p.scene_reference = true;
+    p.reference_description = "the scene's reference block (" + base.reference->output + ".csv: " + join(base.reference->columns, ", ") +
+                              "; " + (base.reference->source.empty() ? (base.reference->file.empty() ? "inline values" : base.reference->file)
+                                                                    : base.reference->source) + ")";
+  } else {
+    p.reference_output = first_csv_output(base);
+    if (p.reference_output.empty())
+      throw BadInput(o.scene + ": error: the scene writes no CSV output to compare (add outputs.points/joints/bodies or a reference block)");
+    double tightest = base.solver.tolerance;
+    if (tol) tightest = tol_sorted.back();
+    const double t = std::max(1e-13, std::min(1e-12, tightest / 1000.0));
+    const std::string method = (base.solver.method == "mlp" || base.solver.method == "lp") ? base.solver.method : "mlp";
+    RunSpec r;
+    r.id = "reference";
+    r.dir = p.base / "runs" / "reference";
+    r.settings = {"solver.integrator=dopri5", "solver.method=" + method, "solver.tolerance=" + step_text(t),
+                  "solver.projection_tolerance=" + step_text(t)};
+    for (const std::string& s : o.reference_sets) {  // a key given again replaces the default
+      const std::string key = s.substr(0, s.find('='));
+      auto same = std::find_if(r.settings.begin(), r.settings.end(), [&](const std::string& d) { return d.substr(0, d.find('=')) == key; });
+      if (same != r.settings.end())
+        *same = s;
+      else
+        r.settings.push_back(s);
+    }
+    parse_with(o, r.settings, o.reference_sets.empty() ? "the reference run" : "--reference-set");
+    p.reference_run = r;
+    std::vector<std::string> shown;
+    for (const auto& s : r.settings) shown.push_back(s.rfind("solver.", 0) == 0 ? s.substr(7) : s);
+    p.reference_description = "a reference run made by the sweep (" + join(shown, " ") + "), compared on " + p.reference_output + ".csv";
+  }
+  return p;
+}
+
+json plan_json(const Plan& p) {
+  json j;
+  j["version"] = 1;
+  j["scene"] = p.scene;
+  j["sets"] = p.sets;
+  auto& g = j["grid"] = json::array();
+  for (const auto& a : p.grid) g.push_back({{"key", a.key}, {"values", a.values}});
+  j["columns"] = p.columns;
+  if (!p.step_note.empty()) j["step_mapping"] = p.step_note;
+  j["executable"] = p.exe.string();
+  auto run = [&](const RunSpec& r) {
+    json x;
+    x["id"] = r.id;
+    x["dir"] = fs::relative(r.dir, p.base).string();
+    x["settings"] = r.settings;
+    x["values"] = json::object();
+    for (const auto& c : p.columns)
+      if (r.values.count(c)) x["values"][c] = r.values.at(c);
+    x["command"] = job_line(p, r);
+    return x;
+  };
+  auto& ref = j["reference"] = json::object();
+  ref["kind"] = p.scene_reference ? "scene" : "run";
+  ref["description"] = p.reference_description;
+  if (p.reference_run) {
+    ref["run"] = run(*p.reference_run);
+    ref["output"] = p.reference_output;
+  }
+  auto& runs = j["runs"] = json::array();
+  for (const auto& r : p.runs) runs.push_back(run(r));
+  return j;
+}
+
+Plan plan_from_json(const fs::path& file) {
+  std::ifstream in(file);
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const std::exception& e) {
+    throw BadInput(file.string() + ": error: not a sweep plan (" + e.what() + ")");
+  }
+  Plan p;
+  p.base = fs::absolute(file.parent_path()).lexically_normal();
+  try {
+    p.scene = j.at("scene").get<std::string>();
+    p.sets = j.at("sets").get<std::vector<std::string>>();
+    for (const auto& a : j.at("grid")) p.grid.push_back({a.at("key").get<std::string>(), a.at("values").get<std::vector<std::string>>()});
+    p.columns = j.at("columns").get<std::vector<std::string>>();
+    if (j.contains("step_mapping")) p.step_note = j["step_mapping"].get<std::string>();
+    p.exe = j.value("executable", std::string());
+    auto run = [&](const json& x) {
+      RunSpec r;
+      r.id = x.at("id").get<std::string>();
+      r.dir = p.base / x.at("dir").get<std::string>();  // relative to the plan: the folder may have moved
+      r.settings = x.at("settings").get<std::vector<std::string>>();
+      for (const auto& c : p.columns) r.values[c] = x.at("values").value(c, std::string());
+      return r;
+    };
+    const json& ref = j.at("reference");
+    p.scene_reference = ref.at("kind") == "scene";
+    p.reference_description = ref.value("description", std::string());
+    if (!p.scene_reference) {
+      p.reference_run = run(ref.at("run"));
+      p.reference_output = ref.at("output").get<std::string>();
+    }
+    for (const auto& x : j.at("runs")) p.runs.push_back(run(x));
+  } catch (const nlohmann::json::exception& e) {
+    throw BadInput(file.string() + ": error: not a sweep plan (" + e.what() + ")");
+  }
+  return p;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Running the plan here: at most `jobs` processes at once
+
+struct Finished {
+  int exit_code = -1;  // -1: killed by a signal
+  std::string note;
+  double wall = 0;
+};
+
+std::vector<Finished> run_all(const Plan& p, const std::vector<const RunSpec*>& jobs, int max_jobs) {
+  std::vector<Finished> done(jobs.size());
+  std::map<pid_t, std::pair<size_t, std::chrono::steady_clock::time_point>> running;
+  size_t next = 0, finished = 0;
+  auto start = [&](size_t i) {
+    const RunSpec& r = *jobs[i];
+    std::error_code ec;
+    fs::remove_all(r.dir, ec);
+    fs::create_directories(r.dir);
+    const std::vector<std::string> argv = run_argv(p, r);
+    std::vector<char*> cargv;
+    for (const auto& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
+    cargv.push_back(nullptr);
+    const std::string log = (r.dir / "log.txt").string();
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    pid_t pid = 0;
+    const int rc = posix_spawn(&pid, cargv[0], &fa, nullptr, cargv.data(), environ);
+    posix_spawn_file_actions_destroy(&fa);
+    if (rc != 0) {
+      done[i].note = std::string("could not start: ") + std::strerror(rc);
+      ++finished;
+      return;
+    }
+    running[pid] = {i, std::chrono::steady_clock::now()};
+  };
+  while (finished < jobs.size()) {
+    while (next < jobs.size() && static_cast<int>(running.size()) < max_jobs) start(next++);
+    if (running.empty()) continue;
+    int status = 0;
+    const pid_t pid = ::waitpid(-1, &status, 0);
+    if (pid < 0) {
+      if (errno == EINTR) continue;
+      throw std::runtime_error(std::string("waitpid: ") + std::strerror(errno));
+    }
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;  // not one of ours
+    const auto [i, t0] = it->second;
+    running.erase(it);
+    Finished& f = done[i];
+    f.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (WIFEXITED(status))
+      f.exit_code = WEXITSTATUS(status);
+    else if (WIFSIGNALED(status))
+      f.note = "killed by signal " + std::to_string(WTERMSIG(status));
+    ++finished;
+    std::fprintf(stderr, "sweep: [%zu/%zu] %s: %s (%.2f s)\n", finished, jobs.size(), jobs[i]->id.c_str(),
+                 f.exit_code == 0 ? "ok" : f.exit_code == 1 ? "failed" : f.exit_code == 2 ? "bad input" : f.note.c_str(), f.wall);
+  }
+  return done;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Collecting: summaries and errors into rows
+
+struct Row {
+  std::string id;
+  fs::path dir;
+  std::map<std::string, std::string> values;
+  std::string status = "missing";  // ok | failed | error | missing
+  double error = kNaN;
+  std::string worst_column;  // where the error is reached
+  double worst_t = kNaN;
+  std::string error_source;
+  std::string message;
+  double wall = kNaN, cpu = kNaN, max_pi = kNaN;
+  long steps = -1, rhs = -1, factorizations = -1, projection_iterations = -1;
+  std::string method, integrator;
+  double tolerance = kNaN, step = kNaN;
+  std::string series;
+  double accuracy = kNaN;  // tolerance (adaptive) or step (fixed): larger is looser
+};
+
+std::optional<json> read_summary(const fs::path& dir, std::string& why) {
+  std::ifstream in(dir / "summary.json");
+  if (!in) {
+    why = "no summary.json in " + dir.string() + " (not run, or not finished)";
+    return std::nullopt;
+  }
+  try {
+    return json::parse(in);
+  } catch (const std::exception& e) {
+    why = "unreadable summary.json: " + std::string(e.what());
+    return std::nullopt;
+  }
+}
+
+// The last line of the run's log (its error message), if any.
+std::string last_log_line(const fs::path& dir) {
+  std::ifstream in(dir / "log.txt");
+  std::string line, last;
+  while (std::getline(in, line))
+    if (!line.empty()) last = line;
+  return last;
+}
+
+double number_at(const json& j, const char* key) {
+  return j.contains(key) && j[key].is_number() ? j[key].get<double>() : kNaN;
+}
+long integer_at(const json& j, const char* key) { return j.contains(key) && j[key].is_number() ? j[key].get<long>() : -1; }
+
+// Fills a row from its run folder's summary.json (not the error).
+void read_row(Row& row) {
+  std::string why;
+  const auto s = read_summary(row.dir, why);
+  if (!s) {
+    row.status = "missing";
+    row.message = why;
+    if (const std::string l = last_log_line(row.dir); !l.empty()) row.message += "; log: " + l;
+    return;
+  }
+  const json& j = *s;
+  row.status = j.value("status", std::string("failed")) == "ok" ? "ok" : "failed";
+  if (row.status == "failed") row.message = j.value("failure", std::string("the run failed"));
+  row.wall = number_at(j, "wall_time_s");
+  row.cpu = number_at(j, "cpu_time_s");
+  row.steps = integer_at(j, "steps");
+  row.rhs = integer_at(j, "rhs_evaluations");
+  row.factorizations = integer_at(j, "factorizations");
+  row.projection_iterations = integer_at(j, "projection_iterations");
+  row.max_pi = number_at(j, "max_position_violation");
+  row.method = j.value("method", std::string());
+  row.integrator = j.value("integrator", std::string());
+  row.tolerance = number_at(j, "tolerance");
+  row.step = number_at(j, "step");
+  row.accuracy = is_fixed_step(row.integrator) ? row.step : row.tolerance;
+}
+
+// The scene copy of a run folder with its overrides (for the reference block).
+std::optional<Scene> scene_of_run(const fs::path& dir) {
+  try {
+    std::vector<std::string> sets;
+    std::ifstream in(dir / "summary.json");
+    const json j = json::parse(in);
+    if (j.contains("overrides")) sets = j["overrides"].get<std::vector<std::string>>();
+    return parse_scene_file((dir / "scene.yaml").string(), sets);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
+void error_from_scene_reference(Row& row) {
+  std::string why;
+  const auto s = read_summary(row.dir, why);
+  if (s && s->contains("reference_error")) {
+    const json& e = (*s)["reference_error"];
+    if (e.contains("failure")) {
+      row.status = "error";
+      row.message = e["failure"].get<std::string>();
+      row.error_source = "scene reference";
+      return;
+    }
+    row.error = number_at(e, "max_abs");
+    row.worst_column = e.value("worst_column", std::string());
+    row.worst_t = number_at(e, "worst_t");
+    row.error_source = "scene reference: " + e.value("source", std::string("the scene's reference block"));
+    return;
+  }
+  // A run folder from a loopsim without the comparison in run: compare here.
+  const auto scene = scene_of_run(row.dir);
+  if (!scene || !scene->reference) {
+    row.status = "error";
+    row.message = "the run has no reference_error in summary.json and its scene.yaml no reference block";
+    return;
+  }
+  try {
+    const ReferenceError e = compare_with_reference(*scene->reference, row.dir.string());
+    row.error = e.max_abs;
+    row.worst_column = e.worst_column;
+    row.worst_t = e.worst_t;
+    row.error_source = "scene reference: " + e.source;
+  } catch (const InputError& e) {
+    row.status = "error";
+    row.message = e.what();
+  }
+}
+
+struct Collected {
+  std::vector<Row> rows;
+  std::string reference_note;  // what the errors are measured against
+  bool reference_ok = true;
+};
+
+Collected collect_rows(const Plan& p) {
+  Collected c;
+  std::optional<Row> ref;
+  if (p.reference_run) {
+    ref = Row{};
+    ref->id = p.reference_run->id;
+    ref->dir = p.reference_run->dir;
+    read_row(*ref);
+    c.reference_ok = ref->status == "ok";
+    c.reference_note = "errors against " + p.reference_description;
+    if (!c.reference_ok)
+      c.reference_note += "\n  THE REFERENCE RUN " + ref->dir.string() + " is " + ref->status + ": " + ref->message +
+                          (ref->status == "missing" ? " (it must finish before --collect)" : "");
+  } else {
+    c.reference_note = "errors against " + p.reference_description;
+  }
+  std::vector<std::string> series_keys;
+  for (const auto& k : p.columns)
+    if (k != kTolerance && k != kStep) series_keys.push_back(k);
+  for (const RunSpec& r : p.runs) {
+    Row row;
+    row.id = r.id;
+    row.dir = r.dir;
+    row.values = r.values;
+    read_row(row);
+    if (row.status == "ok") {
+      if (p.scene_reference) {
+        error_from_scene_reference(row);
+      } else if (!c.reference_ok) {
+        row.error_source = "reference run " + ref->status;
+      } else {
+        row.error_source = "reference run (" + join(p.reference_run->settings, " ") + ") on " + p.reference_output + ".csv";
+        try {
+          const ReferenceError e = compare_runs(row.dir.string(), ref->dir.string(), p.reference_output);
+          row.error = e.max_abs;
+          row.worst_column = e.worst_column;
+          row.worst_t = e.worst_t;
+        } catch (const InputError& e) {
+          row.status = "error";
+          row.message = e.what();
+        }
+      }
+    }
+    std::vector<std::string> label;
+    for (const auto& k : series_keys) label.push_back(row.values[k]);
+    row.series = label.empty() ? (row.method.empty() ? std::string("runs") : row.method + ", " + row.integrator) : join(label, ", ");
+    c.rows.push_back(std::move(row));
+  }
+  return c;
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char ch : s) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return q + "\"";
+}
+
+std::string full(double x) {
+  if (std::isnan(x)) return "";
+  char b[64];
+  std::snprintf(b, sizeof b, "%.10g", x);
+  return b;
+}
+std::string integer(long x) { return x < 0 ? "" : std::to_string(x); }
+
+void write_sweep_csv(const Plan& p, const Collected& c, const fs::path& path) {
+  std::ofstream f(path);
+  std::vector<std::string> header = {"id"};
+  header.insert(header.end(), p.columns.begin(), p.columns.end());
+  for (const char* h : {"status", "error", "error_source", "worst_column", "worst_t", "wall_time_s", "cpu_time_s", "steps", "rhs_evaluations", "factorizations",
+                        "projection_iterations", "max_position_violation", "message"})
+    header.push_back(h);
+  f << join(header, ",") << "\n";
+  for (const Row& r : c.rows) {
+    std::vector<std::string> v = {csv_field(r.id)};
+    for (const auto& k : p.columns) v.push_back(csv_field(r.values.count(k) ? r.values.at(k) : ""));
+    v.insert(v.end(), {r.status, full(r.error), csv_field(r.error_source), csv_field(r.worst_column), full(r.worst_t), full(r.wall), full(r.cpu), integer(r.steps), integer(r.rhs),
+                       integer(r.factorizations), integer(r.projection_iterations), full(r.max_pi), csv_field(r.message)});
+    f << join(v, ",") << "\n";
+  }
+  if (!f) throw std::runtime_error("cannot write " + path.string());
+}
+
+bool drawable(const Row& r) { return r.status == "ok" && std::isfinite(r.error) && r.error > 0 && r.cpu > 0; }
+
+// Returns a note for the report.
+std::string write_diagram(const Plan& p, const Collected& c, const fs::path& path) {
+  std::vector<std::string> order;
+  std::map<std::string, std::vector<const Row*>> by_series;
+  std::vector<std::string> not_drawn;
+  for (const Row& r : c.rows) {
+    if (!by_series.count(r.series)) order.push_back(r.series);
+    by_series[r.series];
+    if (drawable(r))
+      by_series[r.series].push_back(&r);
+    else
+      not_drawn.push_back(r.id + " (" + (r.status == "ok" ? std::string("no error") : r.status) + ")");
+  }
+  render::Figure f;
+  f.width = 1100;
+  f.height = 760;
+  f.title = "work-precision: " + fs::path(p.scene).stem().string() + " (" + std::to_string(c.rows.size()) + " runs)";
+  render::Panel panel;
+  std::string ptitle = "error against the scene's reference block";
+  if (!p.scene_reference) {
+    std::vector<std::string> short_settings;
+    if (p.reference_run)
+      for (const auto& s : p.reference_run->settings) short_settings.push_back(s.rfind("solver.", 0) == 0 ? s.substr(7) : s);
+    ptitle = "max abs difference in " + p.reference_output + ".csv from the reference run (" + join(short_settings, " ") + ")";
+  }
+  if (!not_drawn.empty()) {
+    std::string list;
+    for (size_t i = 0; i < not_drawn.size() && list.size() < 90; ++i) list += (i ? ", " : "") + not_drawn[i];
+    if (list.size() >= 90 && not_drawn.size() > 1) list += ", ...";
+    ptitle += "; not drawn: " + list;
+  }
+  panel.title = ptitle;
+  panel.x.label = "CPU time [s]";
+  panel.x.log = true;
+  panel.y.label = "max abs error";
+  panel.y.log = true;
+  bool any = false;
+  for (const auto& name : order) {
+    auto pts = by_series[name];
+    std::stable_sort(pts.begin(), pts.end(), [](const Row* a, const Row* b) { return a->accuracy > b->accuracy; });
+    render::Series s;
+    s.label = name;
+    s.markers = true;
+    for (const Row* r : pts) {
+      s.x.push_back(r->cpu);
+      s.y.push_back(r->error);
+    }
+    any = any || !pts.empty();
+    panel.series.push_back(std::move(s));
+  }
+  if (!any) return "  work_precision.png not written: no run with an error to draw";
+  f.panels.push_back(std::move(panel));
+  try {
+    render::write_figure_png(path.string(), f);
+  } catch (const std::exception& e) {
+    return std::string("  work_precision.png not written: ") + e.what();
+  }
+  return "  diagram: " + path.string();
+}
+
+std::string settings_of(const Plan& p, const Row& r) {
+  std::vector<std::string> s;
+  for (const auto& k : p.columns)
+    if (r.values.count(k) && !r.values.at(k).empty()) s.push_back(k + "=" + r.values.at(k));
+  return s.empty() ? "scene settings" : join(s, " ");
+}
+
+void print_table(const Plan& p, const Collected& c, std::ostream& out) {
+  std::vector<std::string> head = {"id"};
+  for (const auto& k : p.columns) head.push_back(k.rfind("solver.", 0) == 0 ? k.substr(7) : k);
+  for (const char* h : {"status", "error", "cpu s", "wall s", "steps", "rhs", "factor.", "proj.it", "max pi", "worst at"}) head.push_back(h);
+  std::vector<std::vector<std::string>> cells;
+  for (const Row& r : c.rows) {
+    std::vector<std::string> v = {r.id};
+    for (const auto& k : p.columns) v.push_back(r.values.count(k) && !r.values.at(k).empty() ? r.values.at(k) : "-");
+    v.insert(v.end(), {r.status, fmt(r.error), fmt(r.cpu, 4), fmt(r.wall, 4), integer(r.steps), integer(r.rhs), integer(r.factorizations),
+                       integer(r.projection_iterations), fmt(r.max_pi),
+                       r.worst_column.empty() ? std::string() : r.worst_column + " t=" + fmt(r.worst_t, 4)});
+    cells.push_back(std::move(v));
+  }
+  std::vector<size_t> w(head.size());
+  for (size_t i = 0; i < head.size(); ++i) {
+    w[i] = head[i].size();
+    for (const auto& v : cells) w[i] = std::max(w[i], v[i].size());
+  }
+  const size_t first_number = 1 + p.columns.size() + 1;  // after id, the settings and status
+  auto line = [&](const std::vector<std::string>& v) {
+    std::string s = " ";
+    for (size_t i = 0; i < v.size(); ++i) {
+      const std::string pad(w[i] - v[i].size(), ' ');
+      s += " " + (i >= first_number && i + 1 < v.size() ? pad + v[i] : v[i] + pad);
+    }
+    while (!s.empty() && s.back() == ' ') s.pop_back();
+    out << s << "\n";
+  };
+  line(head);
+  for (const auto& v : cells) line(v);
+  for (const Row& r : c.rows)
+    if (r.status != "ok") out << "  " << r.id << " " << r.status << ": " << r.message << "\n";
+}
+
+// For each decade of accuracy the cheapest run (CPU time) reaching it.
+void print_pareto(const Plan& p, const Collected& c, std::ostream& out, const fs::path& csv) {
+  std::vector<const Row*> ok;
+  for (const Row& r : c.rows)
+    if (r.status == "ok" && std::isfinite(r.error) && std::isfinite(r.cpu)) ok.push_back(&r);
+  std::ofstream f(csv);
+  f << "level,id,cpu_time_s,error,settings\n";
+  if (ok.empty()) {
+    out << "Pareto front: no run with a measured error.\n";
+    return;
+  }
+  double worst = 0, best = std::numeric_limits<double>::infinity();
+  for (const Row* r : ok) worst = std::max(worst, r->error), best = std::min(best, r->error);
+  int k = worst > 0.1 ? static_cast<int>(std::ceil(std::log10(worst) - 1e-12)) : -1;
+  const int k_end = best > 0 ? static_cast<int>(std::floor(std::log10(best) + 1e-12)) : -16;
+  out << "Pareto front (the cheapest run, by CPU time, reaching each accuracy):\n";
+  for (; k >= std::max(k_end, -16); --k) {
+    const double level = std::pow(10.0, k);
+    const Row* cheapest = nullptr;
+    for (const Row* r : ok)
+      if (r->error <= level * (1 + 1e-12) && (!cheapest || r->cpu < cheapest->cpu)) cheapest = r;
+    if (!cheapest) break;
+    char lv[16];
+    std::snprintf(lv, sizeof lv, "1e%+03d", k);
+    out << "  error <= " << lv << ": " << cheapest->id << "  (" << settings_of(p, *cheapest) << ")  CPU " << fmt(cheapest->cpu, 3)
+        << " s, error " << fmt(cheapest->error) << "\n";
+    f << lv << "," << csv_field(cheapest->id) << "," << full(cheapest->cpu) << "," << full(cheapest->error) << ","
+      << csv_field(settings_of(p, *cheapest)) << "\n";
+  }
+}
+
+// sweep.csv, the diagram, the table and the front. Exit code: 1 when no run succeeded or the
+// reference run did not.
+int report(const Plan& p, const fs::path& out_dir) {
+  const Collected c = collect_rows(p);
+  fs::create_directories(out_dir);
+  write_sweep_csv(p, c, out_dir / "sweep.csv");
+  const std::string diagram = write_diagram(p, c, out_dir / "work_precision.png");
+  std::ostringstream out;
+  size_t n_ok = 0;
+  for (const Row& r : c.rows) n_ok += r.status == "ok";
+  out << "loopsim sweep " << p.scene << ": " << c.rows.size() << " runs, " << n_ok << " ok, " << c.rows.size() - n_ok << " not";
+  out << ".\n  " << c.reference_note << ".\n";
+  if (!p.step_note.empty()) out << "  " << p.step_note << ".\n";
+  print_table(p, c, out);
+  print_pareto(p, c, out, out_dir / "pareto.csv");
+  out << "  table: " << (out_dir / "sweep.csv").string() << "\n" << diagram << "\n";
+  std::cout << out.str();
+  if (!c.reference_ok) {
+    std::cerr << "loopsim sweep: error: the reference run did not succeed; no error could be measured\n";
+    return kExitFailed;
+  }
+  if (n_ok == 0) {
+    std::cerr << "loopsim sweep: error: every run failed\n";
+    return kExitFailed;
+  }
+  return kExitOk;
+}
+
+// --collect without a plan: the run folders given (or DIR/runs/* of a sweep folder); the settings
+// from each summary.json's overrides, the grid keys those that differ between the runs.
+Plan plan_from_run_dirs(const std::vector<fs::path>& dirs) {
+  Plan p;
+  std::vector<std::pair<fs::path, std::vector<std::string>>> runs;
+  std::optional<fs::path> reference;
+  for (const fs::path& d : dirs) {
+    if (d.filename() == "reference") {
+      reference = d;
+      continue;
+    }
+    std::vector<std::string> sets;
+    std::string why;
+    if (const auto s = read_summary(d, why); s && s->contains("overrides")) {
+      sets = (*s)["overrides"].get<std::vector<std::string>>();
+      if (p.scene.empty()) p.scene = s->value("scene", std::string());
+    }
+    runs.emplace_back(d, sets);
+  }
+  if (runs.empty()) throw BadInput("--collect: no run folders (folders with summary.json) found");
+  // KEY=VALUE per run; keys that are not the same in all runs are the grid.
+  std::vector<std::map<std::string, std::string>> kv(runs.size());
+  std::vector<std::string> keys;
+  for (size_t i = 0; i < runs.size(); ++i)
+    for (const auto& s : runs[i].second) {
+      const auto eq = s.find('=');
+      if (eq == std::string::npos) continue;
+      const std::string k = s.substr(0, eq);
+      kv[i][k] = s.substr(eq + 1);
+      if (std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
+    }
+  for (const auto& k : keys) {
+    bool varies = false;
+    for (size_t i = 0; i < runs.size(); ++i)
+      if (!kv[i].count(k) || !kv[0].count(k) || kv[i][k] != kv[0][k]) varies = true;
+    if (varies) p.columns.push_back(k);
+  }
+  // The accuracy keys after the others, as a planned sweep writes them.
+  std::stable_partition(p.columns.begin(), p.columns.end(), [](const std::string& k) { return k != kTolerance && k != kStep; });
+  for (size_t i = 0; i < runs.size(); ++i) {
+    RunSpec r;
+    r.dir = runs[i].first;
+    r.id = r.dir.filename().string();
+    for (const auto& k : p.columns) r.values[k] = kv[i].count(k) ? kv[i][k] : "";
+    p.runs.push_back(std::move(r));
+  }
+  std::sort(p.runs.begin(), p.runs.end(), [](const RunSpec& a, const RunSpec& b) { return a.id < b.id; });
+  if (reference) {
+    RunSpec r;
+    r.id = "reference";
+    r.dir = *reference;
+    // Its settings: its overrides, less those every run shares (the sweep's fixed --set values).
+    std::string why;
+    if (const auto s = read_summary(*reference, why); s && s->contains("overrides"))
+      for (const auto& o : (*s)["overrides"].get<std::vector<std::string>>()) {
+        const auto eq = o.find('=');
+        const std::string k = o.substr(0, eq), v = eq == std::string::npos ? "" : o.substr(eq + 1);
+        bool shared = true;
+        for (const auto& m : kv) shared = shared && m.count(k) && m.at(k) == v;
+        if (!shared) r.settings.push_back(o);
+      }
+    p.reference_run = r;
+    const auto scene = scene_of_run(*reference);
+    p.reference_output = scene ? first_csv_output(*scene) : "";
+    if (p.reference_output.empty()) throw BadInput("--collect: cannot tell which CSV to compare from " + (*reference / "scene.yaml").string());
+    p.reference_description = "the reference run " + reference->string() + ", compared on " + p.reference_output + ".csv";
+  } else {
+    p.scene_reference = true;
+    p.reference_description = "the scene's reference block (no run folder named 'reference' among the folders)";
+  }
+  return p;
+}
+
+int collect(const Options& o) {
+  std::vector<fs::path> dirs;
+  std::optional<Plan> plan;
+  fs::path default_out;
+  for (const std::string& a : o.collect) {
+    const fs::path d = fs::absolute(a).lexically_normal();
+    if (!fs::is_directory(d)) throw BadInput("--collect '" + a + "': no such folder");
+    if (fs::exists(d / "plan.json")) {
+      if (o.collect.size() > 1) throw BadInput("--collect '" + a + "': a sweep folder (with plan.json) must be collected alone");
+      plan = plan_from_json(d / "plan.json");
+      default_out = d;
+    } else if (fs::exists(d / "summary.json") || fs::exists(d / "scene.yaml") || fs::exists(d / "log.txt")) {
+      dirs.push_back(d);
+    } else if (fs::is_directory(d / "runs")) {
+      for (const auto& e : fs::directory_iterator(d / "runs"))
+        if (e.is_directory()) dirs.push_back(e.path());
+      default_out = d;
+    } else {
+      throw BadInput("--collect '" + a + "': neither a sweep folder (plan.json, runs/) nor a run folder (summary.json)");
+    }
+  }
+  if (!plan) {
+    plan = plan_from_run_dirs(dirs);
+    if (default_out.empty()) {
+      const fs::path parent = dirs.front().parent_path();
+      default_out = parent.filename() == "runs" ? parent.parent_path() : parent;
+    }
+  }
+  return report(*plan, o.out.empty() ? default_out : fs::absolute(o.out));
+}
+
+void write_plan_files(const Plan& p, int jobs) {
+  fs::create_directories(p.base / "runs");
+  std::ofstream(p.base / "plan.json") << plan_json(p).dump(2) << "\n";
+  std::vector<std::string> lines;
+  if (p.reference_run) lines.push_back(job_line(p, *p.reference_run));
+  for (const auto& r : p.runs) lines.push_back(job_line(p, r));
+  {
+    std::ofstream f(p.base / "jobs.txt");
+    for (const auto& l : lines) f << l << "\n";
+  }
+  const std::string jobs_txt = shell_quote((p.base / "jobs.txt").string());
+  std::ofstream s(p.base / "sweep.sbatch");
+  s << "#!/bin/bash\n"
+    << "# Slurm job array of the loopsim sweep of " << p.scene << ": array task i runs line i of jobs.txt.\n";
+  if (p.reference_run)
+    s << "# Line 1 is the reference run. The other runs do not need it: only `loopsim sweep --collect` does, so it\n"
+      << "# must have finished before the collect step, not before the other tasks. After the array, e.g.:\n";
+  else
+    s << "# After the array, e.g.:\n";
+  s << "#   sbatch --dependency=afterany:<array job id> --wrap " << shell_quote(shell_quote(p.exe.string()) + " sweep --collect " + shell_quote(p.base.string())) << "\n"
+    << "# (" << jobs << " jobs at once were planned for one machine; append %K to --array to throttle to K tasks.)\n"
+    << "#SBATCH --job-name=loopsim-sweep\n"
+    << "#SBATCH --array=1-" << lines.size() << "\n"
+    << "#SBATCH --ntasks=1\n"
+    << "#SBATCH --cpus-per-task=1\n"
+    << "#SBATCH --output=" << (p.base / "slurm-%A_%a.out").string() << "\n"
+    << "set -euo pipefail\n"
+    << "line=$(sed -n \"${SLURM_ARRAY_TASK_ID}p\" " << jobs_txt << ")\n"
+    << "exec bash -c \"$line\"\n";
+}
+
+int sweep(const Options& o) {
+  if (!o.collect.empty()) {
+    if (!o.scene.empty() || !o.grid.empty() || o.plan_only)
+      throw BadInput("--collect builds the table from finished runs: give no SCENE, --grid or --plan-only with it");
+    return collect(o);
+  }
+  if (o.scene.empty()) throw BadInput("give a SCENE.yaml to sweep, or --collect DIR... to collect finished runs");
+  const int jobs = o.jobs > 0 ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
+  const Plan p = make_plan(o);
+  write_plan_files(p, jobs);
+  const size_t n = p.runs.size() + (p.reference_run ? 1 : 0);
+  if (o.plan_only) {
+    std::cout << "loopsim sweep " << p.scene << ": planned " << p.runs.size() << " runs" << (p.reference_run ? " and the reference run" : "")
+              << " (" << n << " commands).\n"
+              << "  errors against " << p.reference_description << ".\n";
+    if (!p.step_note.empty()) std::cout << "  " << p.step_note << ".\n";
+    std::cout << "  " << (p.base / "jobs.txt").string() << ": one command per line" << (p.reference_run ? " (the reference first)" : "") << "\n"
+              << "  " << (p.base / "sweep.sbatch").string() << ": Slurm job array 1-" << n << "\n"
+              << "  " << (p.base / "plan.json").string() << ": grid, ids and settings\n"
+              << "  run them, e.g. `parallel --jobs " << jobs << " < " << (p.base / "jobs.txt").string() << "` or `sbatch "
+              << (p.base / "sweep.sbatch").string() << "`, then `loopsim sweep --collect " << p.base.string() << "`.\n";
+    return kExitOk;
+  }
+  std::vector<const RunSpec*> queue;
+  if (p.reference_run) queue.push_back(&*p.reference_run);  // first: usually the longest
+  for (const auto& r : p.runs) queue.push_back(&r);
+  std::cerr << "sweep: " << queue.size() << " runs, " << jobs << " at a time, in " << (p.base / "runs").string() << "/\n";
+  if (p.reference_run) std::cerr << "sweep: no reference block in the scene: " << p.reference_description << "\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  run_all(p, queue, jobs);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const int rc = report(p, p.base);
+  std::cout << "  sweep wall time " << fmt(wall, 3) << " s for " << queue.size() << " processes, " << jobs << " at a time.\n";
+  return rc;
+}
+
+}  // namespace
+
+std::function<int()> add_sweep(CLI::App& app) {
+  auto opts = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand(
+      "sweep", "Work-precision sweep: runs over a grid of settings, their errors and costs, the diagram and the Pareto front");
+  cmd->add_option("scene", opts->scene, "Scene file (YAML)");
+  cmd->add_option("--grid", opts->grid,
+                  "KEY=V1,V2,... or, for numbers, KEY=HI:LO (every decade from HI down to LO, e.g. solver.tolerance=1e-3:1e-10); "
+                  "repeatable, the runs are the Cartesian product")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  cmd->add_option("--set", opts->sets, "Override a scene value in every run, e.g. --set duration=1 (repeatable)")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  cmd->add_option("--reference-set", opts->reference_sets,
+                  "Override a setting of the reference run made when the scene has no reference block, after its defaults "
+                  "(e.g. --reference-set solver.integrator=rk4 --reference-set solver.step=1e-5 for a scene with corners in its input tables)")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  cmd->add_option("--jobs", opts->jobs, "Runs at once (default: the number of cores)")->check(CLI::PositiveNumber);
+  cmd->add_option("--out", opts->out, "Sweep folder (default out/<scene name>_sweep): runs/<id>/, sweep.csv, work_precision.png");
+  cmd->add_flag("--plan-only", opts->plan_only,
+                "Only write DIR/jobs.txt (for `parallel --jobs N < jobs.txt`), DIR/sweep.sbatch (a Slurm job array) and DIR/plan.json");
+  cmd->add_option("--collect", opts->collect,
+                  "Build sweep.csv, the diagram and the front from finished runs: a sweep folder (with plan.json), or run folders "
+                  "(the one named 'reference' is the reference run)")
+      ->expected(1, 1 << 20);
+  cmd->footer(
+      "Accuracy: " + std::string(kStepMapping) +
+      ".\nErrors: the largest absolute difference from the scene's `reference` block (see loopsim run), or, when the scene has none, "
+      "from a reference run made by the sweep with dopri5 and tolerance = projection_tolerance = min(1e-12, tightest tolerance / 1000), "
+      "at least 1e-13, on the scene's first CSV output (points, else joints, channels, bodies).\n"
+      "CPU times are each run's own (summary.json); with --jobs above the free cores they include contention.\n"
+      "Exit codes: 0 done (failed runs are reported), 1 every run failed or the reference run did, 2 bad input.");
+  return [opts] {
+    try {
+      return sweep(*opts);
+    } catch (const BadInput& e) {
+      const std::string m = e.what();
+      std::cerr << (m.find(": error: ") != std::string::npos ? m : "loopsim sweep: error: " + m) << "\n";
+      return kExitBadInput;
+    }
+  };
+}
+
+}  // namespace loopsim::cli
