@@ -709,10 +709,12 @@ void write_scene_copy(const std::string& scene_path, const Scene& scene, const s
   text << in.rdbuf();
   YAML::Node root = load_document(text.str(), scene_path);
   root["model"] = fs::absolute(scene.model).lexically_normal().string();
+  if (scene.reference && !scene.reference->file.empty() && root["reference"] && root["reference"]["file"])
+    root["reference"]["file"] = fs::absolute(scene.reference->file).lexically_normal().string();
   YAML::Emitter out;
   out << root;
   std::ofstream f(destination, std::ios::binary);
-  f << "# copy of " << scene_path << " written by loopsim run (model path made absolute)\n" << out.c_str() << "\n";
+  f << "# copy of " << scene_path << " written by loopsim run (model and reference paths made absolute)\n" << out.c_str() << "\n";
   if (!f) throw InputError({destination, 0}, "cannot write the scene copy");
 }
 

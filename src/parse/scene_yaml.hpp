@@ -21,7 +21,7 @@ Scene parse_scene_file(const std::string& path, const std::vector<std::string>& 
 Scene parse_scene_string(const std::string& yaml, const std::string& file, const std::string& base_dir,
                          const std::vector<std::string>& overrides = {});
 
-// The scene file as YAML again, with its model path made absolute, for the output folder (so that
+// The scene file as YAML again, with its model (and reference file) paths made absolute, for the output folder (so that
 // `loopsim render DIR` finds the model from the copy). Overrides are not applied: summary.json
 // records them.
 void write_scene_copy(const std::string& scene_path, const Scene& scene, const std::string& destination);
