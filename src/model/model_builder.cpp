@@ -364,21 +364,28 @@ class Builder {
     }
   }
 
+  // A force element's two link points as body points (name, location, bodies, points in the body
+  // frames); the two must be on different bodies.
+  template <class Spec, class Element>
+  void resolve_point_pair(const Spec& spec, const std::string& what, Element& out) {
+    const int p = link_or_throw(spec.predecessor, spec.where, what);
+    const int c = link_or_throw(spec.successor, spec.where, what);
+    out.name = spec.name;
+    out.where = spec.where;
+    out.body_i = m_.links[p].body;
+    out.body_j = m_.links[c].body;
+    if (out.body_i == out.body_j) throw InputError(spec.where, what + " connects two points of one rigid body");
+    out.s_i = m_.links[p].X_BL * spec.p_P;
+    out.s_j = m_.links[c].X_BL * spec.p_S;
+  }
+
   void add_spring_dampers() {
     for (const auto& sd : spec_.spring_dampers) {
       const std::string what = "spring_damper '" + sd.name + "'";
-      const int p = link_or_throw(sd.predecessor, sd.where, what);
-      const int c = link_or_throw(sd.successor, sd.where, what);
+      SpringDamper out;
+      resolve_point_pair(sd, what, out);
       if (!(sd.stiffness >= 0.0) || !(sd.damping >= 0.0) || !(sd.free_length >= 0.0))
         throw InputError(sd.where, what + " needs non-negative stiffness, damping and free_length");
-      SpringDamper out;
-      out.name = sd.name;
-      out.where = sd.where;
-      out.body_i = m_.links[p].body;
-      out.body_j = m_.links[c].body;
-      if (out.body_i == out.body_j) throw InputError(sd.where, what + " connects two points of one rigid body");
-      out.s_i = m_.links[p].X_BL * sd.p_P;
-      out.s_j = m_.links[c].X_BL * sd.p_S;
       out.stiffness = sd.stiffness;
       out.damping = sd.damping;
       out.free_length = sd.free_length;
@@ -391,18 +398,10 @@ class Builder {
   void add_force_elements() {
     for (const auto& bs : spec_.bump_stops) {
       const std::string what = "bump_stop '" + bs.name + "'";
-      const int p = link_or_throw(bs.predecessor, bs.where, what);
-      const int c = link_or_throw(bs.successor, bs.where, what);
+      BumpStop out;
+      resolve_point_pair(bs, what, out);
       if (!(bs.stiffness >= 0.0) || !(bs.min_length >= 0.0) || !(bs.max_length >= bs.min_length))
         throw InputError(bs.where, what + " needs stiffness >= 0 and 0 <= min_length <= max_length");
-      BumpStop out;
-      out.name = bs.name;
-      out.where = bs.where;
-      out.body_i = m_.links[p].body;
-      out.body_j = m_.links[c].body;
-      if (out.body_i == out.body_j) throw InputError(bs.where, what + " connects two points of one rigid body");
-      out.s_i = m_.links[p].X_BL * bs.p_P;
-      out.s_j = m_.links[c].X_BL * bs.p_S;
       out.stiffness = bs.stiffness;
       out.min_length = bs.min_length;
       out.max_length = bs.max_length;

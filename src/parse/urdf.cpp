@@ -575,6 +575,18 @@ class Reader {
     return j;
   }
 
+  // The two link points of a force element (<predecessor link><origin/></predecessor> and
+  // <successor …>): spring-dampers and bump stops.
+  template <class Element>
+  void read_point_pair(const XMLElement* e, const std::string& what, Element& out) const {
+    const XMLElement* p = required_child(e, "predecessor", what);
+    const XMLElement* c = required_child(e, "successor", what);
+    out.predecessor = link_attr(p, "link", what + " <predecessor>");
+    out.successor = link_attr(c, "link", what + " <successor>");
+    out.p_P = pose_of(p).p;
+    out.p_S = pose_of(c).p;
+  }
+
   void read_extensions(const XMLElement* robot, RobotSpec& spec) const {
     for (const XMLElement* e = robot->FirstChildElement(); e; e = e->NextSiblingElement()) {
       const std::string tag = e->Name();
@@ -647,13 +659,7 @@ class Reader {
         SpringDamperSpec sd;
         sd.where = at(e);
         sd.name = required(e, "name", "<spring_damper>");
-        const std::string what = "spring_damper '" + sd.name + "'";
-        const XMLElement* p = required_child(e, "predecessor", what);
-        const XMLElement* c = required_child(e, "successor", what);
-        sd.predecessor = link_attr(p, "link", what + " <predecessor>");
-        sd.successor = link_attr(c, "link", what + " <successor>");
-        sd.p_P = pose_of(p).p;
-        sd.p_S = pose_of(c).p;
+        read_point_pair(e, "spring_damper '" + sd.name + "'", sd);
         sd.stiffness = number(e, "stiffness", 0.0);
         sd.damping = number(e, "damping", 0.0);
         sd.free_length = number(e, "free_length", 0.0);
@@ -663,13 +669,7 @@ class Reader {
         BumpStopSpec bs;
         bs.where = at(e);
         bs.name = required(e, "name", "<bump_stop>");
-        const std::string what = "bump_stop '" + bs.name + "'";
-        const XMLElement* p = required_child(e, "predecessor", what);
-        const XMLElement* c = required_child(e, "successor", what);
-        bs.predecessor = link_attr(p, "link", what + " <predecessor>");
-        bs.successor = link_attr(c, "link", what + " <successor>");
-        bs.p_P = pose_of(p).p;
-        bs.p_S = pose_of(c).p;
+        read_point_pair(e, "bump_stop '" + bs.name + "'", bs);
         bs.stiffness = number(e, "stiffness", 0.0);
         required(e, "min_length", "<bump_stop> '" + bs.name + "'");
         required(e, "max_length", "<bump_stop> '" + bs.name + "'");
