@@ -67,6 +67,20 @@ inline std::string massive_link(const std::string& name, const std::string& extr
          extra + "</link>\n";
 }
 
+// A whole file as text (empty when it cannot be read).
+inline std::string read_text(const std::filesystem::path& p) {
+  std::ifstream f(p);
+  return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+// An empty temporary folder named after the test (and the process, so parallel ctest runs of
+// different executables never share one).
+inline std::filesystem::path fresh_dir(const std::string& name) {
+  const auto d = std::filesystem::temp_directory_path() / ("loopsim_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  return d;
+}
+
 // Runs the loopsim executable with `args`; stdout, stderr and the exit status.
 struct CliRun {
   int status = -1;

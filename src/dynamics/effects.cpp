@@ -85,6 +85,10 @@ Effects make_effects(const Model& model, const Scene& scene) {
       if (!e.tires) throw InputError(sc.where, "speed_control.driven needs the 'tires' effect");
       c.driven.push_back(static_cast<int>(it - model.tires.begin()));
     }
+    if (!c.driven.empty()) {
+      c.driven_mask.assign(model.tires.size(), 0);
+      for (int k : c.driven) c.driven_mask[k] = 1;
+    }
     e.speed_control = c;
   }
   if (listed("aero")) {
@@ -98,14 +102,14 @@ void set_driver_motion(const Effects& effects, double t, ConstraintWorkspace& ws
   for (size_t d = 0; d < effects.drivers.size(); ++d) ws.drivers[d] = effects.drivers[d].at(t);
 }
 
-std::vector<double> tire_drive_forces(const Model& model, const Effects& effects, const VecX& q, const VecX& v, const VecX& z) {
-  std::vector<double> drive;
-  if (!effects.tires || !effects.speed_control || effects.speed_control->driven.empty()) return drive;
-  drive.assign(model.tires.size(), 0.0);
+double tire_drive_force(const Effects& effects, int tire, const VecX& q, const VecX& v, const VecX& z) {
+  if (!effects.tires || !effects.speed_control || effects.speed_control->driven_mask.empty()) return 0.0;
   const SpeedController& c = *effects.speed_control;
-  const double F = c.force(q, v, z(0)) / static_cast<double>(c.driven.size());
-  for (int k : c.driven) drive[k] = F;
-  return drive;
+  return c.driven_mask[tire] ? drive_per_driven_tire(c, q, v, z) : 0.0;
+}
+
+double drive_per_driven_tire(const SpeedController& c, const VecX& q, const VecX& v, const VecX& z) {
+  return c.driven.empty() ? 0.0 : c.force(q, v, z(0)) / static_cast<double>(c.driven.size());
 }
 
 std::vector<double> time_breakpoints(const Effects& effects) {
@@ -136,7 +140,11 @@ void generalized_forces(const Model& model, const Effects& effects, double t, co
   if (effects.springs || effects.dampers) add_spring_damper_forces(model, effects.springs, effects.dampers, q, v, Q);
   if (effects.bumpstops) add_bump_stop_forces(model, q, Q);
   if (effects.antiroll) add_antiroll_forces(model, effects.antiroll_offsets, q, Q);
-  if (effects.tires) add_tire_forces(model, *effects.tires, q, v, tire_drive_forces(model, effects, q, v, z), Q);
+  if (effects.tires) {
+    static const std::vector<char> none;
+    const SpeedController* c = effects.speed_control ? &*effects.speed_control : nullptr;
+    add_tire_forces(model, *effects.tires, q, v, c ? drive_per_driven_tire(*c, q, v, z) : 0.0, c ? c->driven_mask : none, Q);
+  }
   if (effects.speed_control && effects.speed_control->driven.empty()) {
     const SpeedController& c = *effects.speed_control;
     const Vec3 F = c.force(q, v, z(0)) * chassis_heading(c.chassis, q);

@@ -70,8 +70,10 @@ void generalized_forces(const Model& model, const Effects& effects, double t, co
 std::vector<double> time_breakpoints(const Effects& effects);
 // ż of the auxiliary states.
 void aux_derivative(const Effects& effects, const VecX& q, const VecX& v, VecX& zdot);
-// The drive force on each tyre (empty without speed control or tyres).
-std::vector<double> tire_drive_forces(const Model& model, const Effects& effects, const VecX& q, const VecX& v, const VecX& z);
+// The speed controller's force on each of its driven tyres (its share), and the drive on tyre
+// `tire` (that share if it is driven, else 0; 0 without speed control or tyres).
+double drive_per_driven_tire(const SpeedController& c, const VecX& q, const VecX& v, const VecX& z);
+double tire_drive_force(const Effects& effects, int tire, const VecX& q, const VecX& v, const VecX& z);
 
 double kinetic_energy(const Model& model, const VecX& v);
 // Gravity, spring, bump-stop, anti-roll and tyre-spring potential of the active effects (zero of

@@ -108,10 +108,10 @@ TireContact tire_contact(const Model& model, const TireSet& set, int k, const Ve
   return c;
 }
 
-void add_tire_forces(const Model& model, const TireSet& set, const VecX& q, const VecX& v,
-                     const std::vector<double>& drive, VecX& Q) {
+void add_tire_forces(const Model& model, const TireSet& set, const VecX& q, const VecX& v, double drive,
+                     const std::vector<char>& driven, VecX& Q) {
   for (int k = 0; k < static_cast<int>(model.tires.size()); ++k) {
-    const TireContact c = tire_contact(model, set, k, q, v, drive.empty() ? 0.0 : drive[k]);
+    const TireContact c = tire_contact(model, set, k, q, v, !driven.empty() && driven[k] ? drive : 0.0);
     if (!c.in_contact) continue;
     const Vec3 F = c.force.fx * c.e_x + c.force.fy * c.e_y + c.fz * c.n;
     add_world_force(q, Q, model.tires[k].body, c.point, F, c.force.mz * c.n);

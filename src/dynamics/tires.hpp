@@ -54,8 +54,9 @@ struct TireContact {
 
 // drive: longitudinal force (N) added at this tyre (speed control).
 TireContact tire_contact(const Model& model, const TireSet& set, int k, const VecX& q, const VecX& v, double drive);
-void add_tire_forces(const Model& model, const TireSet& set, const VecX& q, const VecX& v,
-                     const std::vector<double>& drive, VecX& Q);
+// drive: the longitudinal force on each tyre whose entry in `driven` is set (driven empty: none).
+void add_tire_forces(const Model& model, const TireSet& set, const VecX& q, const VecX& v, double drive,
+                     const std::vector<char>& driven, VecX& Q);
 // ½ k_z δ² summed: the energy stored in the tyres' vertical springs. It is the potential of the
 // vertical force for translations only: the force acts at the contact point P, whose lever arm
 // about the centre is R − δ/|d_z| rather than R, so under rotations the two differ by O(δ/R). The

@@ -44,6 +44,7 @@ struct SpeedController {
   ChassisRef chassis;
   double speed = 0.0, kp = 0.0, ki = 0.0, total_mass = 0.0;
   std::vector<int> driven;           // indices into Model::tires; empty: at the chassis COM
+  std::vector<char> driven_mask;     // per Model::tires: takes a share of the force (empty without driven tyres)
   double force(const VecX& q, const VecX& v, double z) const;  // N along the heading
   double error(const VecX& q, const VecX& v) const;            // ż
 };

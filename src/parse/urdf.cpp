@@ -12,6 +12,7 @@
 #include <regex>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "model/model_builder.hpp"
 #include "parse/resource_path.hpp"
@@ -575,16 +576,17 @@ class Reader {
     return j;
   }
 
-  // The two link points of a force element (<predecessor link><origin/></predecessor> and
-  // <successor …>): spring-dampers and bump stops.
+  // A force element's point on a link: the child <tag link="…"><origin xyz/></tag> of e.
+  std::pair<std::string, Vec3> read_link_point(const XMLElement* e, const char* tag, const std::string& what) const {
+    const XMLElement* c = required_child(e, tag, what);
+    return {link_attr(c, "link", what + " <" + tag + ">"), pose_of(c).p};
+  }
+
+  // The two link points of spring-dampers and bump stops (<predecessor>, <successor>).
   template <class Element>
   void read_point_pair(const XMLElement* e, const std::string& what, Element& out) const {
-    const XMLElement* p = required_child(e, "predecessor", what);
-    const XMLElement* c = required_child(e, "successor", what);
-    out.predecessor = link_attr(p, "link", what + " <predecessor>");
-    out.successor = link_attr(c, "link", what + " <successor>");
-    out.p_P = pose_of(p).p;
-    out.p_S = pose_of(c).p;
+    std::tie(out.predecessor, out.p_P) = read_link_point(e, "predecessor", what);
+    std::tie(out.successor, out.p_S) = read_link_point(e, "successor", what);
   }
 
   void read_extensions(const XMLElement* robot, RobotSpec& spec) const {
@@ -682,12 +684,8 @@ class Reader {
         a.name = required(e, "name", "<antiroll_bar>");
         const std::string what = "antiroll_bar '" + a.name + "'";
         a.frame = link_attr(required_child(e, "frame", what), "link", what + " <frame>");
-        const XMLElement* l = required_child(e, "left", what);
-        const XMLElement* r = required_child(e, "right", what);
-        a.left = link_attr(l, "link", what + " <left>");
-        a.right = link_attr(r, "link", what + " <right>");
-        a.p_L = pose_of(l).p;
-        a.p_R = pose_of(r).p;
+        std::tie(a.left, a.p_L) = read_link_point(e, "left", what);
+        std::tie(a.right, a.p_R) = read_link_point(e, "right", what);
         required(e, "stiffness", "<antiroll_bar> '" + a.name + "'");
         a.stiffness = number(e, "stiffness", 0.0);
         spec.antiroll_bars.push_back(a);

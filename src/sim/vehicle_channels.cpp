@@ -78,9 +78,8 @@ std::vector<double> VehicleChannels::evaluate(double t, const VecX& q, const Vec
                              handwheel_.at(t).value,
                              rack_joint_ >= 0 ? joint_coordinate(model_, rack_joint_, q, std::numeric_limits<double>::quiet_NaN())
                                               : std::numeric_limits<double>::quiet_NaN()};
-  const std::vector<double> drive = tire_drive_forces(model_, effects_, q, v, z);
   for (int k : tires_) {
-    const TireContact c = tire_contact(model_, *effects_.tires, k, q, v, drive.empty() ? 0.0 : drive[k]);
+    const TireContact c = tire_contact(model_, *effects_.tires, k, q, v, tire_drive_force(effects_, k, q, v, z));
     row.push_back(c.fz);
     row.push_back(c.alpha * kDeg);
     row.push_back(c.force.fy);

@@ -18,18 +18,8 @@ namespace fs = std::filesystem;
 using test::CliRun;
 using test::run_cli;
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("loopsim_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  return d;
-}
+std::string read(const fs::path& p) { return test::read_text(p); }
+fs::path fresh_dir(const std::string& name) { return test::fresh_dir(name); }
 
 TEST(Run, WritesTheOutputsTheSceneAsksFor) {
   const fs::path dir = fresh_dir("pendulum");

@@ -393,10 +393,10 @@ Steady steady_state(JTurn& j) {
   s.beta = JTurn::at(row, "sideslip_deg") / kDeg;
   s.V = JTurn::at(row, "speed_m_s");
   s.u = chassis_forward_speed(j.chassis, j.state.q, j.state.v);
-  const std::vector<double> drive = tire_drive_forces(m, j.sim->effects(), j.state.q, j.state.v, j.state.z);
   for (int w = 0; w < 4; ++w) {
     const int k = j.tire(kWheels[w]);
-    const TireContact c = tire_contact(m, *j.sim->effects().tires, k, j.state.q, j.state.v, drive.empty() ? 0.0 : drive[k]);
+    const TireContact c = tire_contact(m, *j.sim->effects().tires, k, j.state.q, j.state.v,
+                                        tire_drive_force(j.sim->effects(), k, j.state.q, j.state.v, j.state.z));
     const bool front = w < 2;
     (front ? s.alpha_f : s.alpha_r) += JTurn::at(row, std::string("slip_angle_") + kWheels[w] + "_deg") / kDeg / 2;
     (front ? s.fy_f : s.fy_r) += JTurn::at(row, std::string("fy_") + kWheels[w] + "_n");
