@@ -11,6 +11,7 @@ add_library(loopsim_core
   dynamics/constraints.cpp
   solver/assembly.cpp
   solver/mobility.cpp
+  solver/gram_rank.cpp
   solver/integrators.cpp
   solver/kkt.cpp
   solver/projection.cpp

@@ -16,6 +16,7 @@
 #include <array>
 #include <map>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "common/error.hpp"
@@ -191,6 +192,12 @@ class Model {
   int find_joint(const std::string& name) const;   // in `joints`
   int find_tree_joint(const std::string& name) const;  // in `tree_joints` (fixed ones included)
   int find_body(const std::string& name) const;
+  // Builds the name indexes that make the find_* lookups O(1) (build_model calls it last; a Model
+  // assembled by hand without it is searched linearly). Names are unique per kind (checked there).
+  void index_names();
+
+ private:
+  std::unordered_map<std::string, int> link_index_, joint_index_, tree_joint_index_, body_index_;
 };
 
 }  // namespace loopsim

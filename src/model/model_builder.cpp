@@ -89,6 +89,7 @@ class Builder {
     add_spring_dampers();
     add_force_elements();
     make_terms();
+    m_.index_names();
     return std::move(m_);
   }
 

@@ -1,11 +1,12 @@
 #include "solver/assembly.hpp"
 
-#include <Eigen/Cholesky>
-#include <Eigen/QR>
-#include <limits>
+#include <Eigen/SparseCholesky>
 #include <cmath>
+#include <functional>
+#include <limits>
 
 #include "dynamics/constraints.hpp"
+#include "dynamics/kinematics.hpp"
 #include "model/state.hpp"
 #include "solver/perturbation.hpp"
 
@@ -18,6 +19,10 @@ double characteristic_length(const Model& model) {
 }
 
 namespace {
+
+using SpMat = Eigen::SparseMatrix<double>;
+using Triplets = std::vector<Eigen::Triplet<double>>;
+
 double max_abs(const VecX& v, int* where = nullptr) {
   if (v.size() == 0) {
     if (where) *where = -1;
@@ -28,91 +33,79 @@ double max_abs(const VecX& v, int* where = nullptr) {
   if (where) *where = static_cast<int>(i);
   return m;
 }
-}  // namespace
 
-namespace {
-
-// Φ stacked with the held coordinates' residuals; the Jacobian likewise (dense).
-class Residual {
- public:
-  Residual(const Model& m, const std::vector<CoordinateTarget>& hold)
-      : m_(m), hold_(hold), J_(make_constraint_jacobian(m)) {}
-  void operator()(const VecX& q, ConstraintWorkspace& ws, VecX& r, MatX* Jd) {
-    evaluate_constraints(m_, q, ws, phi_, Jd ? &J_ : nullptr);
-    r.resize(m_.ncn() + static_cast<int>(hold_.size()));
-    r.head(m_.ncn()) = phi_;
-    if (Jd) {
-      Jd->setZero(r.size(), m_.ngc());
-      Jd->topRows(m_.ncn()) = MatX(J_);
-    }
-    for (size_t k = 0; k < hold_.size(); ++k) {
-      const int row = m_.ncn() + static_cast<int>(k);
-      const Joint& j = m_.joints[hold_[k].joint];
-      Eigen::Matrix<double, 1, 6> gp, gs;
-      r(row) = joint_coordinate(m_, hold_[k].joint, q, hold_[k].value, &gp, &gs) - hold_[k].value;
-      if (Jd) {
-        if (j.body_p != kGround) Jd->block<1, 6>(row, 6 * j.body_p) += gp;
-        if (j.body_s != kGround) Jd->block<1, 6>(row, 6 * j.body_s) += gs;
-      }
-    }
-  }
-
- private:
-  const Model& m_;
-  const std::vector<CoordinateTarget>& hold_;
-  RowSparse J_;
-  VecX phi_;
+// A nonlinear least-squares problem for the damped Gauss–Newton driver below: a residual r(x) with
+// its sparse Jacobian (as triplets), the increment metric W⁻¹ (diagonal), x ← x ⊞ δx, and a
+// deterministic perturbation to leave a saddle.
+struct LeastSquares {
+  VecX w_inv;
+  std::function<void(const VecX& x, VecX& r, Triplets* J)> evaluate;
+  std::function<void(VecX& x, const VecX& dx)> apply;
+  std::function<void(VecX& x)> perturb;
 };
 
-}  // namespace
+struct LeastSquaresResult {
+  bool converged = false;
+  int iterations = 0, restarts = 0;
+  double residual = 0.0;  // max |r_i|
+  int worst = -1;
+};
 
-AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOptions& options,
-                                  const std::vector<CoordinateTarget>& hold) {
-  AssemblyResult res;
-  ConstraintWorkspace ws(model);
-  if (!options.drivers.empty()) ws.drivers = options.drivers;
-  Residual residual(model, hold);
-  MatX Jd;
-  VecX phi, phi_trial;
-  residual(q, ws, phi, &Jd);
-  res.residual = max_abs(phi, &res.worst_row);
-  if (phi.size() == 0 || res.residual <= options.tolerance) {
+// Damped Gauss–Newton (Levenberg–Marquardt) on ½‖r‖² with the minimum-W-norm step
+//     δx = −W⁻¹ Jᵀ (J W⁻¹ Jᵀ + μ s I)⁻¹ r,   s the largest diagonal of J W⁻¹ Jᵀ,
+// factored sparse (LDLᵀ with AMD), so the cost follows the rows' coupling, not their number
+// squared. μ adapts by the gain ratio (Nielsen: shrink after a good step, double after a bad one);
+// a stall (a saddle of ‖r‖², e.g. a straight chain that must fold) is left by a perturbation and a
+// restart.
+LeastSquaresResult damped_gauss_newton(const LeastSquares& p, VecX& x, double tolerance, int max_iterations,
+                                       int max_restarts) {
+  LeastSquaresResult res;
+  Triplets t;
+  VecX r, r_trial, x_trial, dx;
+  SpMat J;
+  const int n = static_cast<int>(p.w_inv.size());
+  auto evaluate = [&](const VecX& at, VecX& out, bool with_jacobian) {
+    t.clear();
+    p.evaluate(at, out, with_jacobian ? &t : nullptr);
+    if (with_jacobian) {
+      J.resize(out.size(), n);
+      J.setFromTriplets(t.begin(), t.end());
+    }
+  };
+  evaluate(x, r, true);
+  res.residual = max_abs(r, &res.worst);
+  if (r.size() == 0 || res.residual <= tolerance) {
     res.converged = true;
     return res;
   }
-  const double L = characteristic_length(model);
-  VecX w_inv(model.ngc());  // W⁻¹ diagonal
-  for (int b = 0; b < model.nb(); ++b) w_inv.segment<6>(6 * b) << 1, 1, 1, 1 / (L * L), 1 / (L * L), 1 / (L * L);
-  Perturbation perturb(0x5eed1234u);
-
-  double mu = 1e-3, nu = 2.0;
+  Eigen::SimplicialLDLT<SpMat> ldlt;
+  SpMat identity(r.size(), r.size());
+  identity.setIdentity();
+  double mu = 1e-3, nu = 2.0, best = res.residual;
   int since_progress = 0;
-  double best = res.residual;
-  for (res.iterations = 0; res.iterations < options.max_iterations; ++res.iterations) {
-    const MatX JW = Jd * w_inv.asDiagonal();
-    MatX A = JW * Jd.transpose();
-    const double scale = std::max(A.diagonal().maxCoeff(), 1e-300);
-    A.diagonal().array() += mu * scale;
-    const VecX y = A.ldlt().solve(phi);
-    const VecX dq = -(JW.transpose() * y);
-    VecX q_trial = q;
-    apply_increment(q_trial, dq);
-    ConstraintWorkspace ws_trial = ws;
-    residual(q_trial, ws_trial, phi_trial, nullptr);
-    const double f = phi.squaredNorm(), f_trial = phi_trial.squaredNorm();
-    // Gain ratio: actual over predicted decrease of ½‖Φ‖² for the damped linear model.
-    const VecX lin = phi + Jd * dq;
-    const double predicted = f - lin.squaredNorm();
-    const double rho = predicted > 0 ? (f - f_trial) / predicted : -1.0;
+  for (res.iterations = 0; res.iterations < max_iterations; ++res.iterations) {
+    const SpMat JW = J * p.w_inv.asDiagonal();
+    SpMat A = JW * J.transpose();
+    double scale = 1e-300;
+    for (int k = 0; k < A.outerSize(); ++k) scale = std::max(scale, A.coeff(k, k));
+    A += (mu * scale) * identity;
+    ldlt.compute(A);
+    const VecX y = ldlt.solve(r);
+    dx = -(JW.transpose() * y);
+    x_trial = x;
+    p.apply(x_trial, dx);
+    evaluate(x_trial, r_trial, false);
+    const double f = r.squaredNorm(), f_trial = r_trial.squaredNorm();
+    // Gain ratio: actual over predicted decrease of ½‖r‖² for the damped linear model.
+    const double predicted = f - (r + J * dx).squaredNorm();
+    const double rho = predicted > 0 && ldlt.info() == Eigen::Success ? (f - f_trial) / predicted : -1.0;
     if (f_trial < f && rho > 0) {
-      q = q_trial;
-      ws = ws_trial;
-      residual(q, ws, phi, &Jd);
-      mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
-      mu = std::max(mu, 1e-15);
+      x = x_trial;
+      evaluate(x, r, true);
+      mu = std::max(mu * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)), 1e-15);
       nu = 2.0;
-      res.residual = max_abs(phi, &res.worst_row);
-      if (res.residual <= options.tolerance) {
+      res.residual = max_abs(r, &res.worst);
+      if (res.residual <= tolerance) {
         res.converged = true;
         ++res.iterations;
         return res;
@@ -125,18 +118,275 @@ AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOpt
       best = res.residual;
       since_progress = 0;
     } else if (++since_progress > 40 || mu > 1e12) {
-      if (res.restarts >= options.max_restarts) break;
+      if (res.restarts >= max_restarts) break;
       ++res.restarts;
-      perturb.apply(q, model.nb(), 0.05 * L, 0.05);
-      ws = ConstraintWorkspace(model);
-      if (!options.drivers.empty()) ws.drivers = options.drivers;
-      residual(q, ws, phi, &Jd);
-      res.residual = max_abs(phi, &res.worst_row);
+      p.perturb(x);
+      evaluate(x, r, true);
+      res.residual = max_abs(r, &res.worst);
       best = res.residual;
       since_progress = 0;
       mu = 1e-3;
       nu = 2.0;
     }
+  }
+  return res;
+}
+
+// Φ (with the drivers' motion) stacked with the held coordinates' residuals, and their Jacobian
+// with respect to the body increments (the Cartesian coordinates).
+class CartesianResidual {
+ public:
+  CartesianResidual(const Model& m, const std::vector<CoordinateTarget>& hold, const std::vector<DriverMotion>& drivers)
+      : m_(m), hold_(hold), ws_(m), J_(make_constraint_jacobian(m)) {
+    if (!drivers.empty()) ws_.drivers = drivers;
+  }
+  // Rows beyond ncn are the held coordinates, in order.
+  void operator()(const VecX& q, VecX& r, Triplets* t) {
+    evaluate_constraints(m_, q, ws_, phi_, t ? &J_ : nullptr);
+    r.resize(m_.ncn() + static_cast<int>(hold_.size()));
+    r.head(m_.ncn()) = phi_;
+    if (t)
+      for (int row = 0; row < J_.outerSize(); ++row)
+        for (RowSparse::InnerIterator it(J_, row); it; ++it) t->emplace_back(row, static_cast<int>(it.col()), it.value());
+    for (size_t k = 0; k < hold_.size(); ++k) {
+      const int row = m_.ncn() + static_cast<int>(k);
+      const Joint& j = m_.joints[hold_[k].joint];
+      Eigen::Matrix<double, 1, 6> gp, gs;
+      r(row) = joint_coordinate(m_, hold_[k].joint, q, hold_[k].value, &gp, &gs) - hold_[k].value;
+      if (!t) continue;
+      for (int c = 0; c < 6; ++c) {
+        if (j.body_p != kGround) t->emplace_back(row, 6 * j.body_p + c, gp(c));
+        if (j.body_s != kGround) t->emplace_back(row, 6 * j.body_s + c, gs(c));
+      }
+    }
+  }
+  void reset_references() { ws_.angle_reference.assign(ws_.angle_reference.size(), std::numeric_limits<double>::quiet_NaN()); }
+
+ private:
+  const Model& m_;
+  const std::vector<CoordinateTarget>& hold_;
+  ConstraintWorkspace ws_;
+  RowSparse J_;
+  VecX phi_;
+};
+
+// The tree's scalar joint coordinates θ (revolute, continuous, prismatic tree joints that are not
+// held) and the poses they give: every other tree joint keeps the motion it has in the starting q
+// (floating and planar joints, held joints at their held value), so the tree joints hold exactly
+// and only the rows that close loops (loops, couplings, drivers) and the held loop coordinates
+// remain as residuals: a joint-space Gauss–Newton, as a tree-based simulator assembles.
+class JointSpace {
+ public:
+  JointSpace(const Model& m, const VecX& q0, const std::vector<CoordinateTarget>& hold,
+             const std::vector<DriverMotion>& drivers)
+      : m_(m), ws_(m), J_(make_constraint_jacobian(m)) {
+    if (!drivers.empty()) ws_.drivers = drivers;
+    const int nt = static_cast<int>(m.tree_joints.size());
+    column_.assign(nt, -1);
+    frozen_.resize(nt);
+    std::vector<double> held_value(m.joints.size(), std::numeric_limits<double>::quiet_NaN());
+    for (const auto& h : hold) held_value[h.joint] = h.value;
+    // Starting link poses, for the motion of every joint that does not move here.
+    const std::vector<Transform> X = link_poses(m, q0);
+    for (int k : m.tree_order) {
+      const JointSpec& js = m.tree_joints[k];
+      const int parent = m.find_link(js.parent), child = m.find_link(js.child);
+      frozen_[k] = (X[parent] * js.X_PJ).inverse() * X[child];  // the joint's motion at q0
+      const int j = m.joint_of_tree_joint[k];
+      if (j < 0 || !has_scalar_coordinate(m.joints[j].type)) continue;
+      if (std::isfinite(held_value[j])) {
+        frozen_[k] = joint_motion(js.type, js.axis, held_value[j]);
+        continue;
+      }
+      column_[k] = static_cast<int>(theta0_.size());
+      joint_of_column_.push_back(k);
+      theta0_.push_back(joint_coordinate(m, j, q0, std::numeric_limits<double>::quiet_NaN()));
+    }
+    std::vector<char> driver_row(m.ncn(), 0);
+    for (const Driver& d : m.drivers) driver_row[d.row] = 1;
+    for (int r = 0; r < m.ncn(); ++r) {
+      const int owner = m.row_owner_joint[r];
+      if (owner < 0 || m.joints[owner].is_loop || driver_row[r]) {
+        rows_.push_back(r);
+        result_row_.push_back(r);
+      }
+    }
+    for (size_t h = 0; h < hold.size(); ++h)
+      if (m.joints[hold[h].joint].is_loop) {
+        loop_holds_.push_back(hold[h]);
+        result_row_.push_back(m.ncn() + static_cast<int>(h));
+      }
+    // The scalar joints above each body (its path to the root), for the Jacobian of the rows'
+    // bodies only (a deep chain without loops costs nothing here).
+    ancestors_.resize(m.nb());
+    std::vector<char> needed(m.nb(), 0);
+    for (int r : rows_)
+      for (int a = m.row_ptr[r]; a < m.row_ptr[r + 1]; ++a) needed[m.row_bodies[a]] = 1;
+    for (const auto& h : loop_holds_)
+      for (int b : {m.joints[h.joint].body_p, m.joints[h.joint].body_s})
+        if (b != kGround) needed[b] = 1;
+    for (int b = 0; b < m.nb(); ++b) {
+      if (!needed[b]) continue;
+      for (int l = m.find_link(m.bodies[b].name); l >= 0 && m.links[l].parent_joint >= 0;) {
+        const int k = m.links[l].parent_joint;
+        if (column_[k] >= 0) ancestors_[b].push_back(k);
+        l = m.find_link(m.tree_joints[k].parent);
+      }
+    }
+  }
+
+  bool useful() const { return !theta0_.empty() && (!rows_.empty() || !loop_holds_.empty()); }
+  int size() const { return static_cast<int>(theta0_.size()); }
+  VecX theta0() const { return Eigen::Map<const VecX>(theta0_.data(), size()); }
+  // The row of a residual in AssemblyResult terms: a row of Φ, or ncn + the index of a held coordinate.
+  int result_row(int k) const { return k >= 0 ? result_row_[k] : -1; }
+
+  // Metric: a revolute coordinate weighs like an arc of the characteristic length; its scale (for
+  // perturbations) is 1 rad, a slider's L.
+  bool slider(int c) const { return m_.tree_joints[joint_of_column_[c]].type == JointType::Prismatic; }
+  VecX w_inv(double L) const {
+    VecX w(size());
+    for (int c = 0; c < size(); ++c) w(c) = slider(c) ? 1.0 : 1.0 / (L * L);
+    return w;
+  }
+
+  VecX poses(const VecX& theta, std::vector<Transform>* X_out = nullptr) const {
+    std::vector<Transform> X(m_.links.size());
+    X[m_.root_link] = Transform::identity();
+    for (int k : m_.tree_order) {
+      const JointSpec& js = m_.tree_joints[k];
+      const int parent = m_.find_link(js.parent), child = m_.find_link(js.child);
+      const Transform motion = column_[k] >= 0 ? joint_motion(js.type, js.axis, theta(column_[k])) : frozen_[k];
+      X[child] = X[parent] * js.X_PJ * motion;
+    }
+    VecX q(m_.nq());
+    for (int b = 0; b < m_.nb(); ++b) {
+      const int top = m_.find_link(m_.bodies[b].name);
+      set_body_pose(q, b, X[top] * m_.links[top].X_BL.inverse());
+    }
+    if (X_out) *X_out = std::move(X);
+    return q;
+  }
+
+  // Residual rows (the loop-closing rows of Φ, then the held loop coordinates) at θ, and their
+  // Jacobian ∂r/∂θ = Φ_q · ∂q/∂θ: a unit rate of joint k moves every body b below it by the twist
+  // (a × (r_b − p), A_bᵀ a) for a revolute about the world axis a through p, (a, 0) for a slider.
+  void operator()(const VecX& theta, VecX& r, Triplets* t) {
+    std::vector<Transform> X;
+    const VecX q = poses(theta, &X);
+    evaluate_constraints(m_, q, ws_, phi_, t ? &J_ : nullptr);
+    r.resize(static_cast<int>(rows_.size() + loop_holds_.size()));
+    for (size_t i = 0; i < rows_.size(); ++i) r(static_cast<int>(i)) = phi_(rows_[i]);
+    std::vector<Vec3> axis(m_.tree_joints.size()), point(m_.tree_joints.size());
+    if (t)
+      for (int k : m_.tree_order)
+        if (column_[k] >= 0) {
+          const JointSpec& js = m_.tree_joints[k];
+          const Transform X_WJ = X[m_.find_link(js.parent)] * js.X_PJ;
+          axis[k] = X_WJ.R * js.axis.normalized();
+          point[k] = X_WJ.p;
+        }
+    // One 1×6 row block on body b, spread over the joints above b.
+    auto add = [&](int row, int b, const Eigen::Matrix<double, 1, 6>& g) {
+      if (b == kGround) return;
+      const Transform Xb = body_pose(q, b);
+      for (int k : ancestors_[b]) {
+        const bool slide = m_.tree_joints[k].type == JointType::Prismatic;
+        const Vec3 dr = slide ? axis[k] : Vec3(axis[k].cross(Xb.p - point[k]));
+        const Vec3 dth = slide ? Vec3::Zero() : Vec3(Xb.R.transpose() * axis[k]);
+        t->emplace_back(row, column_[k], g.head<3>().dot(dr) + g.tail<3>().dot(dth));
+      }
+    };
+    if (t)
+      for (size_t i = 0; i < rows_.size(); ++i) {
+        const int row = rows_[i];
+        const double* v = J_.valuePtr() + J_.outerIndexPtr()[row];
+        for (int a = m_.row_ptr[row]; a < m_.row_ptr[row + 1]; ++a, v += 6)
+          add(static_cast<int>(i), m_.row_bodies[a], Eigen::Map<const Eigen::Matrix<double, 1, 6>>(v));
+      }
+    for (size_t k = 0; k < loop_holds_.size(); ++k) {
+      const int row = static_cast<int>(rows_.size() + k);
+      const Joint& j = m_.joints[loop_holds_[k].joint];
+      Eigen::Matrix<double, 1, 6> gp, gs;
+      r(row) = joint_coordinate(m_, loop_holds_[k].joint, q, loop_holds_[k].value, &gp, &gs) - loop_holds_[k].value;
+      if (!t) continue;
+      add(row, j.body_p, gp);
+      add(row, j.body_s, gs);
+    }
+  }
+
+ private:
+  const Model& m_;
+  ConstraintWorkspace ws_;
+  RowSparse J_;
+  VecX phi_;
+  std::vector<int> column_;            // tree joint -> θ index, or -1
+  std::vector<int> joint_of_column_;   // θ index -> tree joint
+  std::vector<Transform> frozen_;      // motion of the tree joints that do not move
+  std::vector<double> theta0_;
+  std::vector<int> rows_;              // rows of Φ that the tree does not satisfy by construction
+  std::vector<CoordinateTarget> loop_holds_;
+  std::vector<int> result_row_;        // per residual: row of Φ or ncn + hold index
+  std::vector<std::vector<int>> ancestors_;
+};
+
+}  // namespace
+
+AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOptions& options,
+                                  const std::vector<CoordinateTarget>& hold) {
+  AssemblyResult res;
+  const double L = characteristic_length(model);
+  // 1. Close the loops in joint space from the given pose: the tree joints hold exactly, so only
+  //    the loops can stay open, and a failure names one of them.
+  JointSpace js(model, q, hold, options.drivers);
+  AssemblyResult joint_failure;
+  VecX q_start = q;
+  if (js.useful()) {
+    VecX theta = js.theta0();
+    Perturbation perturb(0x5eed1234u);
+    LeastSquares p;
+    p.w_inv = js.w_inv(L);
+    p.evaluate = [&](const VecX& th, VecX& r, Triplets* t) { js(th, r, t); };
+    p.apply = [](VecX& th, const VecX& d) { th += d; };
+    p.perturb = [&](VecX& th) {
+      for (int c = 0; c < th.size(); ++c) th(c) += 0.05 * perturb.uniform() * (js.slider(c) ? L : 1.0);
+    };
+    const LeastSquaresResult jr = damped_gauss_newton(p, theta, options.tolerance, options.max_iterations, options.max_restarts);
+    res.iterations += jr.iterations;
+    res.restarts += jr.restarts;
+    if (jr.converged) {
+      q = js.poses(theta);
+    } else {
+      joint_failure.residual = jr.residual;
+      joint_failure.worst_row = js.result_row(jr.worst);
+    }
+  }
+  // 2. Every row in the Cartesian coordinates (what Eqs. 17/21/23 see), from there (or, when the
+  //    joint-space phase did not close the loops, from the given pose): the tree joints that phase
+  //    could not move (floating bases with loops to the ground) and the last digits.
+  if (joint_failure.worst_row >= 0) q = q_start;
+  CartesianResidual residual(model, hold, options.drivers);
+  Perturbation perturb(0x5eed1234u);
+  LeastSquares p;
+  p.w_inv.resize(model.ngc());
+  for (int b = 0; b < model.nb(); ++b) p.w_inv.segment<6>(6 * b) << 1, 1, 1, 1 / (L * L), 1 / (L * L), 1 / (L * L);
+  p.evaluate = [&](const VecX& x, VecX& r, Triplets* t) { residual(x, r, t); };
+  p.apply = [](VecX& x, const VecX& d) { apply_increment(x, d); };
+  p.perturb = [&](VecX& x) {
+    perturb.apply(x, model.nb(), 0.05 * L, 0.05);
+    residual.reset_references();
+  };
+  const LeastSquaresResult cr = damped_gauss_newton(p, q, options.tolerance, options.max_iterations, options.max_restarts);
+  res.converged = cr.converged;
+  res.iterations += cr.iterations;
+  res.restarts += cr.restarts;
+  res.residual = cr.residual;
+  res.worst_row = cr.worst;
+  // When both fail, the joint-space phase's residual says which loop stays open (its tree joints
+  // were exact); the Cartesian one spreads the misfit over every row.
+  if (!res.converged && joint_failure.worst_row >= 0) {
+    res.residual = joint_failure.residual;
+    res.worst_row = joint_failure.worst_row;
   }
   return res;
 }
@@ -152,32 +402,61 @@ double assemble_velocities(const Model& model, const VecX& q, const std::vector<
   VecX phi, nu;
   evaluate_constraints(model, q, ws, phi, &J);
   evaluate_velocity_rhs(model, ws, nu);
-  MatX A = MatX::Zero(m, n);
+  Triplets t;
+  for (int row = 0; row < J.outerSize(); ++row)
+    for (RowSparse::InnerIterator it(J, row); it; ++it) t.emplace_back(row, static_cast<int>(it.col()), it.value());
   VecX b = VecX::Zero(m);
   b.head(model.ncn()) = nu;
-  A.topRows(model.ncn()) = MatX(J);
   for (size_t k = 0; k < rates.size(); ++k) {
     const int row = model.ncn() + static_cast<int>(k);
     const Joint& j = model.joints[rates[k].joint];
     Eigen::Matrix<double, 1, 6> gp, gs;
     joint_coordinate(model, rates[k].joint, q, std::numeric_limits<double>::quiet_NaN(), &gp, &gs);
-    if (j.body_p != kGround) A.block<1, 6>(row, 6 * j.body_p) += gp;
-    if (j.body_s != kGround) A.block<1, 6>(row, 6 * j.body_s) += gs;
+    for (int c = 0; c < 6; ++c) {
+      if (j.body_p != kGround) t.emplace_back(row, 6 * j.body_p + c, gp(c));
+      if (j.body_s != kGround) t.emplace_back(row, 6 * j.body_s + c, gs(c));
+    }
     b(row) = rates[k].value;
   }
-  // Least kinetic energy with the diagonal of M: v = D^{-1/2} w, w the minimum-norm solution of
-  // A D^{-1/2} w = b (exact for principal-axis inertias; any J' gives a consistent v all the same).
-  VecX s(n);
+  SpMat A(m, n);
+  A.setFromTriplets(t.begin(), t.end());
+  // Least kinetic energy: v = M⁻¹ Aᵀ y with (A M⁻¹ Aᵀ) y = b, M per body (a singular J' —
+  // planar idealizations — regularized like the KKT's, 1e-12 of the body's largest entry). Redundant
+  // rows make A M⁻¹ Aᵀ singular: it is regularized by 1e-10 of its largest diagonal and refined, so
+  // a consistent b is met to rounding and an inconsistent one (rates that contradict the
+  // constraints) leaves the residual that is returned.
+  Triplets mt;
   for (int i = 0; i < model.nb(); ++i) {
     const Body& body = model.bodies[i];
-    s.segment<3>(6 * i).setConstant(1.0 / std::sqrt(body.mass));
-    for (int k = 0; k < 3; ++k) s(6 * i + 3 + k) = 1.0 / std::sqrt(std::max(body.inertia(k, k), 1e-300));
+    Eigen::Matrix<double, 6, 6> M = Eigen::Matrix<double, 6, 6>::Zero();
+    M.topLeftCorner<3, 3>() = body.mass * Mat3::Identity();
+    M.bottomRightCorner<3, 3>() = body.inertia;
+    M.diagonal().array() += 1e-12 * M.diagonal().maxCoeff();
+    const Eigen::Matrix<double, 6, 6> Mi = M.inverse();
+    for (int r = 0; r < 6; ++r)
+      for (int c = 0; c < 6; ++c)
+        if (Mi(r, c) != 0.0) mt.emplace_back(6 * i + r, 6 * i + c, Mi(r, c));
   }
-  const MatX As = A * s.asDiagonal();
-  Eigen::CompleteOrthogonalDecomposition<MatX> cod(As);
-  cod.setThreshold(1e-10);
-  v = s.asDiagonal() * cod.solve(b);
-  return (A * v - b).cwiseAbs().maxCoeff();
+  SpMat Minv(n, n);
+  Minv.setFromTriplets(mt.begin(), mt.end());
+  const SpMat MAt = Minv * A.transpose();
+  SpMat S = A * MAt;
+  double scale = 1e-300;
+  for (int k = 0; k < S.outerSize(); ++k) scale = std::max(scale, S.coeff(k, k));
+  SpMat identity(m, m);
+  identity.setIdentity();
+  S += (1e-10 * scale) * identity;
+  Eigen::SimplicialLDLT<SpMat> ldlt(S);
+  VecX r = b;
+  double previous = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 20 && ldlt.info() == Eigen::Success; ++k) {
+    v += MAt * ldlt.solve(r);
+    r = b - A * v;
+    const double now = max_abs(r);
+    if (!(now < 0.5 * previous)) break;
+    previous = now;
+  }
+  return max_abs(b - A * v);
 }
 
 }  // namespace loopsim

@@ -1,13 +1,23 @@
 // Assembly: bring positions onto the constraint manifold Φ(q) = 0 from a guess that may be far
 // from it or at a singular pose (DESIGN.md §4: assemble is not project).
 //
-// Damped Gauss-Newton (Levenberg-Marquardt) on ½‖Φ‖², in the metric W = diag(I₃, L²·I₃) per
-// body (L: the model's characteristic length, so that rotations and translations weigh alike):
-//     δq = −W⁻¹ Φ_qᵀ (Φ_q W⁻¹ Φ_qᵀ + μ I)⁻¹ Φ,
-// the minimum-W-norm correction for μ → 0 (so redundant rows cost nothing and the pose moves as
-// little as it must). μ adapts (Nielsen): it shrinks after a good step and grows after a bad one.
-// A stall (a saddle of ‖Φ‖², e.g. a straight chain that must fold to close) is left by a small
-// deterministic perturbation and a restart.
+// Two damped Gauss-Newton (Levenberg-Marquardt) phases on ½‖r‖², each with the minimum-W-norm step
+//     δx = −W⁻¹ Jᵀ (J W⁻¹ Jᵀ + μ I)⁻¹ r
+// factored sparse (LDLᵀ, AMD order), so that a 2001-body chain assembles in milliseconds per
+// iteration and memory follows the rows' coupling. μ adapts (Nielsen): it shrinks after a good
+// step and grows after a bad one. A stall (a saddle of ‖r‖², e.g. a straight chain that must fold
+// to close) is left by a small deterministic perturbation and a restart.
+//  1. Joint space: the tree's revolute, continuous and prismatic coordinates θ (those not held),
+//     poses by forward kinematics from them, and only the rows the tree does not satisfy by
+//     construction as residuals (loops, couplings, drivers, held loop coordinates); W weighs a
+//     revolute coordinate like an arc of the characteristic length L. This is how a tree-based
+//     simulator assembles, and it converges where moving every body freely wanders: a leg whose
+//     two long rods must swing into place closes in a few steps. The tree joints stay exact, so a
+//     failure names the loop that stays open.
+//  2. Cartesian coordinates, every row (what Eqs. 17/21/23 see), W = diag(I₃, L²·I₃) per body:
+//     from the joint-space solution it only polishes the last digits; when phase 1 did not close the
+//     loops (a loop to the ground across a floating base, which θ does not move), it starts again
+//     from the given pose.
 #pragma once
 
 #include <string>
@@ -46,8 +56,8 @@ double characteristic_length(const Model& model);
 AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOptions& options = {},
                                   const std::vector<CoordinateTarget>& hold = {});
 
-// Consistent velocities: the v closest to zero in the (diagonal) kinetic-energy norm with Φ_q v = 0 and the
-// given joint rates (minimum-norm least squares through a complete orthogonal decomposition, so
+// Consistent velocities: the v of least kinetic energy ½ vᵀ M v with Φ_q v = ν and the given
+// joint rates (the Schur complement A M⁻¹ Aᵀ of those rows, sparse, regularized and refined, so
 // redundant rows are harmless). Returns max |residual| of those rows (non-zero when the given rates
 // contradict the constraints).
 // Driver rows take their rate ḟ from `drivers` (empty: zero).

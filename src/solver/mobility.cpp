@@ -1,30 +1,34 @@
 #include "solver/mobility.hpp"
 
-#include <Eigen/SVD>
 #include <cmath>
 #include <sstream>
 
 #include "dynamics/constraints.hpp"
 #include "dynamics/kinematics.hpp"
+#include "solver/gram_rank.hpp"
 #include "solver/perturbation.hpp"
 
 namespace loopsim {
 
 namespace {
 
-MatX scaled_jacobian(const Model& model, const VecX& q) {
+// Φ_q with rotation columns scaled by 1/L and unit-norm rows (header).
+RowSparse scaled_jacobian(const Model& model, const VecX& q) {
   ConstraintWorkspace ws(model);
   RowSparse J = make_constraint_jacobian(model);
   VecX phi;
   evaluate_constraints(model, q, ws, phi, &J);
-  MatX D(J);
   const double L = characteristic_length(model);
-  for (int b = 0; b < model.nb(); ++b) D.middleCols<3>(6 * b + 3) /= L;
-  for (int r = 0; r < D.rows(); ++r) {
-    const double n = D.row(r).norm();
-    if (n > 0) D.row(r) /= n;
+  for (int r = 0; r < J.outerSize(); ++r) {
+    double n2 = 0.0;
+    for (RowSparse::InnerIterator it(J, r); it; ++it) {
+      if (it.col() % 6 >= 3) it.valueRef() /= L;
+      n2 += it.value() * it.value();
+    }
+    if (n2 > 0)
+      for (RowSparse::InnerIterator it(J, r); it; ++it) it.valueRef() /= std::sqrt(n2);
   }
-  return D;
+  return J;
 }
 
 std::string fmt(double x) {
@@ -37,34 +41,13 @@ std::string fmt(double x) {
 }  // namespace
 
 int constraint_rank(const Model& model, const VecX& q, double tolerance, std::vector<int>* redundant) {
-  if (model.ncn() == 0) return 0;
-  const MatX D = scaled_jacobian(model, q);
-  Eigen::BDCSVD<MatX> svd(D);
-  const auto& s = svd.singularValues();
-  int rank = 0;
-  for (int i = 0; i < s.size(); ++i)
-    if (s(i) > tolerance * std::max(1.0, s(0))) ++rank;
-  if (redundant) {
-    // Modified Gram-Schmidt with re-orthogonalization over the rows in model order. The threshold
-    // on the remaining norm of a unit row is √tol: Gram-Schmidt loses accuracy like √ε where the
-    // SVD loses ε, so a row that the SVD resolves (σ > tol) keeps a remainder of order σ ≫ √tol
-    // only for well-separated gaps; rank_consistency in the tests checks that both counts agree.
-    redundant->clear();
-    const double keep = std::sqrt(tolerance);
-    MatX Q(D.cols(), 0);
-    for (int r = 0; r < D.rows(); ++r) {
-      VecX x = D.row(r).transpose();
-      for (int pass = 0; pass < 2; ++pass) x -= Q * (Q.transpose() * x);
-      const double n = x.norm();
-      if (n > keep) {
-        Q.conservativeResize(Eigen::NoChange, Q.cols() + 1);
-        Q.col(Q.cols() - 1) = x / n;
-      } else {
-        redundant->push_back(r);
-      }
-    }
+  if (model.ncn() == 0) {
+    if (redundant) redundant->clear();
+    return 0;
   }
-  return rank;
+  const GramRank g = gram_rank(scaled_jacobian(model, q), tolerance);
+  if (redundant) *redundant = g.redundant;
+  return g.rank;
 }
 
 GenericRank generic_rank(const Model& model, const VecX& q, const MobilityOptions& options) {
@@ -73,17 +56,19 @@ GenericRank generic_rank(const Model& model, const VecX& q, const MobilityOption
   g.q_generic = q;
   Perturbation perturb(0xC0FFEEu);
   const double L = characteristic_length(model);
+  constraint_rank(model, q, options.rank_tolerance, &g.redundant_rows);
   for (int k = 0; k < options.samples && model.ncn() > 0; ++k) {
     VecX qk = q;
     perturb.apply(qk, model.nb(), options.perturbation * L, options.perturbation);
     if (!assemble_positions(model, qk).converged) continue;
-    const int r = constraint_rank(model, qk, options.rank_tolerance);
+    std::vector<int> redundant;
+    const int r = constraint_rank(model, qk, options.rank_tolerance, &redundant);
     if (r > g.rank) {
       g.rank = r;
       g.q_generic = qk;
+      g.redundant_rows = std::move(redundant);
     }
   }
-  constraint_rank(model, g.q_generic, options.rank_tolerance, &g.redundant_rows);
   return g;
 }
 

@@ -23,7 +23,8 @@ namespace loopsim {
 struct MobilityOptions {
   int samples = 4;              // assembled poses near the zero pose
   double perturbation = 0.1;    // rad, and ×L metres, per coordinate
-  double rank_tolerance = 1e-8; // σ_i > tol·σ_max counts (rows unit norm: σ_max ≥ 1)
+  double rank_tolerance = 1e-8; // a row is redundant when its squared distance from the span of
+                                // the rows before it is ≤ tol (rows of unit norm): distance 1e-4
 };
 
 struct MobilityReport {
