@@ -422,7 +422,7 @@ double assemble_velocities(const Model& model, const VecX& q, const std::vector<
   A.setFromTriplets(t.begin(), t.end());
   // Least kinetic energy: v = M⁻¹ Aᵀ y with (A M⁻¹ Aᵀ) y = b, M per body (a singular J' —
   // planar idealizations — regularized like the KKT's, 1e-12 of the body's largest entry). Redundant
-  // rows make A M⁻¹ Aᵀ singular: it is regularized by 1e-10 of its largest diagonal and refined, so
+  // rows make A M⁻¹ Aᵀ singular: it is regularized by 1e-10 of its (unit, scaled) diagonal and refined, so
   // a consistent b is met to rounding and an inconsistent one (rates that contradict the
   // constraints) leaves the residual that is returned.
   Triplets mt;
@@ -440,17 +440,23 @@ double assemble_velocities(const Model& model, const VecX& q, const std::vector<
   SpMat Minv(n, n);
   Minv.setFromTriplets(mt.begin(), mt.end());
   const SpMat MAt = Minv * A.transpose();
+  // Jacobi-scaled: S = D (A M⁻¹ Aᵀ) D with D = diag(A M⁻¹ Aᵀ)^-½, so every row has unit diagonal.
+  // Unscaled, the rows on a slender bar's axial rotation (1/J' = 10⁶) set the regularization for
+  // all, and on the 201-body four-bar chain it swamped the chain's soft modes (eigenvalues ~1e-4
+  // of the point rows' scale): the refinement stalled with the initial velocities 1.4e-3 off.
   SpMat S = A * MAt;
-  double scale = 1e-300;
-  for (int k = 0; k < S.outerSize(); ++k) scale = std::max(scale, S.coeff(k, k));
+  VecX d = S.diagonal();
+  for (int k = 0; k < m; ++k) d(k) = d(k) > 0.0 ? 1.0 / std::sqrt(d(k)) : 1.0;
+  S = d.asDiagonal() * S * d.asDiagonal();
   SpMat identity(m, m);
   identity.setIdentity();
-  S += (1e-10 * scale) * identity;
+  S += 1e-10 * identity;
   Eigen::SimplicialLDLT<SpMat> ldlt(S);
   VecX r = b;
   double previous = std::numeric_limits<double>::infinity();
   for (int k = 0; k < 20 && ldlt.info() == Eigen::Success; ++k) {
-    v += MAt * ldlt.solve(r);
+    const VecX z = ldlt.solve(d.asDiagonal() * r);
+    v += MAt * (d.asDiagonal() * z);
     r = b - A * v;
     const double now = max_abs(r);
     if (!(now < 0.5 * previous)) break;

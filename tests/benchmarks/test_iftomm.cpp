@@ -24,6 +24,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "dynamics/constraints.hpp"
 #include "dynamics/effects.hpp"
 #include "parse/scene_yaml.hpp"
@@ -200,7 +202,9 @@ struct Bench {
   std::unique_ptr<Simulation> sim;
   State initial;
   Bench(const std::string& name, const std::vector<std::string>& overrides = {})
-      : scene(parse_scene_file(test::models("benchmarks/" + name), overrides)), model(load(scene.model)) {
+      : Bench(test::models("benchmarks/" + name), overrides, 0) {}
+  Bench(const std::string& path, const std::vector<std::string>& overrides, int)
+      : scene(parse_scene_file(path, overrides)), model(load(scene.model)) {
     sim = std::make_unique<Simulation>(model, scene);
     initial = sim->initial_state();
   }
@@ -379,6 +383,38 @@ TEST(IftommPendulum, LongRunStaysOnTheManifoldAndInPhase) {
 // A02 N four-bar
 // ================================================================================================
 
+// The largest errors of a recorded run against the parallelogram branch's closed form: B0's
+// position and velocity, every crank's angle against θ(t), and the couplers' rotation (zero on the
+// branch: they translate).
+struct FourBarErrors {
+  double pos = 0, vel = 0, theta = 0, coupler_turn = 0;
+};
+
+FourBarErrors four_bar_errors(const Bench& b, const Recorder& rec, int n) {
+  const FourBarExact ex(n);
+  FourBarErrors e;
+  for (size_t k = 0; k < rec.t.size(); ++k) {
+    const auto [th, w] = ex.theta(rec.t[k]);
+    const auto [p, v] = b.point(rec.q[k], rec.v[k], "crank0", Vec3(0, 1, 0));
+    const auto ref = ex.b0(rec.t[k]);
+    e.pos = std::max({e.pos, std::abs(p.x() - ref[0]), std::abs(p.y() - ref[1])});
+    e.vel = std::max({e.vel, std::abs(v.x() - ref[2]), std::abs(v.y() - ref[3])});
+    // (names built by appending: g++ 12's -Wrestrict misfires on "A" + std::to_string(c))
+    for (int c = 0; c <= n; ++c) {
+      std::string crank = "A";
+      crank += std::to_string(c);
+      e.theta = std::max(e.theta, std::abs(b.coordinate(rec.q[k], crank, th) - th));
+    }
+    for (int c = 0; c < n; ++c) {
+      std::string coupler = "coupler";
+      coupler += std::to_string(c);
+      const int body = b.model.links[b.model.find_link(coupler)].body;
+      e.coupler_turn = std::max(e.coupler_turn, Eigen::AngleAxisd(body_quaternion(rec.q[k], body)).angle());
+    }
+  }
+  return e;
+}
+
 void check_four_bar(int n, const std::vector<std::string>& overrides = {}) {
   Bench b("four_bar_" + std::to_string(n) + ".yaml", overrides);
   // The planar loops written in 3D: 3 redundant rows per loop, switched off.
@@ -389,27 +425,7 @@ void check_four_bar(int n, const std::vector<std::string>& overrides = {}) {
   const RunResult r = b.run(&rec);
   ASSERT_TRUE(r.ok) << r.failure;
   const FourBarExact ex(n);
-  double e_pos = 0, e_vel = 0, e_theta = 0, coupler_turn = 0;
-  for (size_t k = 0; k < rec.t.size(); ++k) {
-    const auto [th, w] = ex.theta(rec.t[k]);
-    const auto [p, v] = b.point(rec.q[k], rec.v[k], "crank0", Vec3(0, 1, 0));
-    const auto ref = ex.b0(rec.t[k]);
-    e_pos = std::max({e_pos, std::abs(p.x() - ref[0]), std::abs(p.y() - ref[1])});
-    e_vel = std::max({e_vel, std::abs(v.x() - ref[2]), std::abs(v.y() - ref[3])});
-    // Every crank at the same angle θ(t): the parallelogram branch.
-    for (int c = 0; c <= n; ++c) {
-      std::string crank = "A";
-      crank += std::to_string(c);
-      e_theta = std::max(e_theta, std::abs(b.coordinate(rec.q[k], crank, th) - th));
-    }
-    // The couplers translate.
-    for (int c = 0; c < n; ++c) {
-      std::string coupler = "coupler";
-      coupler += std::to_string(c);
-      const int body = b.model.links[b.model.find_link(coupler)].body;
-      coupler_turn = std::max(coupler_turn, Eigen::AngleAxisd(body_quaternion(rec.q[k], body)).angle());
-    }
-  }
+  const auto [e_pos, e_vel, e_theta, coupler_turn] = four_bar_errors(b, rec, n);
   const double turns = -ex.theta(b.scene.duration).first / (2 * kPi);
   std::cout << "four_bar_" << n << " (" << b.scene.duration << " s, " << turns << " turns, " << static_cast<int>(2 * turns + 0.5)
             << " singular passes): max |B0 - ref| " << e_pos << " m, " << e_vel << " m/s; max |crank angle - theta| "
@@ -454,6 +470,141 @@ TEST(IftommFourBar, FortyWindowsStayOnTheParallelogramBranch) {
   else
     check_four_bar(40);
 }
+
+// ------------------------------------------------------------------------------------------------
+// The hard-case matrix: the N four-bar for N = 1 … 100 across integrators, settings and both
+// projection methods, each run through the first singular (horizontal) pose. tools/hard-cases runs
+// the full matrix (10 s per N, projection tolerances 1e-6 and 1e-10, dopri5 to 1e-12, rk4 to
+// h = 1e-4) and prints the table the README shows; the suite keeps the short version.
+// ------------------------------------------------------------------------------------------------
+
+// The URDF make_four_bar.py writes for any N (inertial data and kinematics only; the test below
+// requires it to build the same model as the committed four_bar_2.urdf).
+std::string four_bar_urdf(int n) {
+  std::ostringstream o;
+  o << "<robot name=\"four_bar_" << n << "\">\n  <link name=\"ground\"/>\n";
+  auto link = [&](const std::string& name, const char* com, const char* ixx, const char* iyy) {
+    o << "  <link name=\"" << name << "\"><inertial><origin xyz=\"" << com << "\"/><mass value=\"1\"/><inertia ixx=\"" << ixx
+      << "\" ixy=\"0\" ixz=\"0\" iyy=\"" << iyy << "\" iyz=\"0\" izz=\"0.08333333333333333\"/></inertial></link>\n";
+  };
+  for (int k = 0; k <= n; ++k) link("crank" + std::to_string(k), "0 0.5 0", "0.08333333333333333", "1e-06");
+  for (int k = 0; k < n; ++k) link("coupler" + std::to_string(k), "0.5 0 0", "1e-06", "0.08333333333333333");
+  for (int k = 0; k <= n; ++k)
+    o << "  <joint name=\"A" << k << "\" type=\"continuous\"><parent link=\"ground\"/><child link=\"crank" << k
+      << "\"/><origin xyz=\"" << k << " 0 0\"/><axis xyz=\"0 0 1\"/></joint>\n";
+  for (int k = 0; k < n; ++k)
+    o << "  <joint name=\"B" << k << "\" type=\"continuous\"><parent link=\"crank" << k << "\"/><child link=\"coupler" << k
+      << "\"/><origin xyz=\"0 1 0\"/><axis xyz=\"0 0 1\"/></joint>\n";
+  for (int k = 0; k < n; ++k)
+    o << "  <loop name=\"C" << k << "\" type=\"revolute\"><predecessor link=\"coupler" << k
+      << "\"><origin xyz=\"1 0 0\"/></predecessor><successor link=\"crank" << k + 1
+      << "\"><origin xyz=\"0 1 0\"/></successor><axis xyz=\"0 0 1\"/></loop>\n";
+  o << "</robot>\n";
+  return o.str();
+}
+
+// A scene for the generated N four-bar in a fresh folder: four_bar_2.yaml's initial state,
+// gravity and output, without its reference (the errors are measured here against FourBarExact).
+std::string four_bar_scene(int n) {
+  const std::string dir = (std::filesystem::temp_directory_path() / ("loopsim-four-bar-matrix-" + std::to_string(::getpid()))).string();
+  std::filesystem::create_directories(dir);
+  const std::string urdf = dir + "/four_bar_" + std::to_string(n) + ".urdf", scene = dir + "/four_bar_" + std::to_string(n) + ".yaml";
+  std::ofstream(urdf) << four_bar_urdf(n);
+  std::ofstream(scene) << "model: " << urdf << "\nduration: 1.0\ngravity: [0, -9.81, 0]\n"
+                       << "initial:\n  joints: {A0: {velocity: -1.0}}\neffects: [gravity]\n"
+                       << "solver: {method: mlp, integrator: dopri5, tolerance: 1.0e-8, step: 1.0e-3, projection_tolerance: 1.0e-10}\n"
+                       << "outputs: {every: 0.01}\n";
+  return scene;
+}
+
+TEST(IftommFourBar, GeneratedChainIsTheCommittedModel) {
+  Bench file("four_bar_2.yaml");
+  Bench gen(four_bar_scene(2), {}, 0);
+  ASSERT_EQ(gen.model.nb(), file.model.nb());
+  ASSERT_EQ(gen.model.ncn(), file.model.ncn());
+  EXPECT_EQ(gen.sim->redundant_rows(), file.sim->redundant_rows());
+  for (int b = 0; b < gen.model.nb(); ++b) {
+    EXPECT_EQ(gen.model.bodies[b].mass, file.model.bodies[b].mass);
+    EXPECT_EQ(gen.model.bodies[b].inertia, file.model.bodies[b].inertia);
+  }
+  // The same assembled initial state (both start exactly closed at the zero pose).
+  EXPECT_EQ(gen.initial.q, file.initial.q);
+  EXPECT_LT((gen.initial.v - file.initial.v).cwiseAbs().maxCoeff(), 1e-15);
+}
+
+struct MatrixCase {
+  int n;
+  const char* method;
+};
+
+class FourBarMatrix : public ::testing::TestWithParam<MatrixCase> {};
+
+TEST_P(FourBarMatrix, EverySettingCrossesTheSingularPoseOnTheBranch) {
+  const auto [n, method] = GetParam();
+  const std::string scene = four_bar_scene(n);
+  const FourBarExact ex(n);
+  // Through the first horizontal (singular, DOF 1 -> N + 1) pose θ = −π/2 and 1 rad beyond it
+  // (0.15 s at the pass's ~7 rad/s), rounded up to the 0.01 s output grid.
+  const double t_pass = ex.t_of_phi(kPi / 2), T = std::ceil((t_pass + 0.15) / 0.01) * 0.01;
+  char duration[32];
+  std::snprintf(duration, sizeof duration, "duration=%.2f", T);
+  struct Setting {
+    const char* integrator;
+    const char* key;
+    double value;
+  };
+  const std::vector<Setting> settings = {{"dopri5", "tolerance", 1e-6}, {"dopri5", "tolerance", 1e-8},
+                                         {"dopri5", "tolerance", 1e-10}, {"abm", "tolerance", 1e-6},
+                                         {"abm", "tolerance", 1e-10},    {"rk4", "step", 1e-2},
+                                         {"rk4", "step", 1e-3}};
+  std::vector<double> err;
+  for (const Setting& s : settings) {
+    std::ostringstream value;
+    value << s.value;
+    const std::string label = std::string(s.integrator) + " " + s.key + " " + value.str();
+    Bench b(scene,
+            {duration, std::string("solver.method=") + method,
+             std::string("solver.integrator=") + s.integrator, std::string("solver.") + s.key + "=" + value.str()},
+            0);
+    Recorder rec;
+    const RunResult r = b.run(&rec);
+    ASSERT_TRUE(r.ok) << label << ": " << r.failure;
+    ASSERT_NEAR(rec.t.back(), T, 1e-9);
+    const FourBarErrors e = four_bar_errors(b, rec, n);
+    err.push_back(std::max(e.pos, e.vel));
+    std::printf("N = %d %s %-22s through t = %.3f s (pass at %.3f s): |B0 - ref| %.1e m, %.1e m/s; crank angles %.1e rad; "
+                "singular passages %ld (worst velocity pi %.1e); %ld steps\n",
+                n, method, label.c_str(), T, t_pass, e.pos, e.vel, e.theta, r.stats.singular_passages,
+                r.stats.max_singular_velocity_violation, r.stats.steps);
+    // On the parallelogram branch: a switch to another branch at the pass is an O(1) error in the
+    // crank angles and a rotation of the couplers; 1e-3 is the benchmark's own accuracy bound.
+    EXPECT_LT(e.theta, 1e-3) << label;
+    EXPECT_LT(e.coupler_turn, 1e-3) << label;
+    // Every position projection meets its tolerance, at the singular pose too (every row is
+    // enforced in Eq. 17); the rounding floor of these rows is ~1e-14, below the 1e-10 tolerance.
+    EXPECT_LE(r.stats.max_position_violation, 2 * b.scene.solver.projection_tolerance) << label;
+  }
+  // The error follows the setting through the pass: four decades of tolerance buy at least two
+  // decades of error (dopri5 and abm control the local error per step, the global error is
+  // proportional to it within the factor that the steps' number changes, here < 10), and rk4
+  // (order 4) gains at least two of its four decades from h = 1e-2 to 1e-3.
+  EXPECT_LT(err[2], 1e-2 * err[0]) << "dopri5";
+  EXPECT_LT(err[4], 1e-2 * err[3]) << "abm";
+  EXPECT_LT(err[6], 1e-2 * err[5]) << "rk4";
+}
+
+// Under the sanitizers (5-10x slower, the same arithmetic) the chains up to N = 10.
+std::vector<MatrixCase> matrix_cases() {
+  std::vector<MatrixCase> c;
+  for (int n : {1, 2, 10, 40, 100})
+    if (!kSanitized || n <= 10)
+      for (const char* m : {"mlp", "lp"}) c.push_back({n, m});
+  return c;
+}
+
+INSTANTIATE_TEST_SUITE_P(Chains, FourBarMatrix, ::testing::ValuesIn(matrix_cases()), [](const auto& info) {
+  return "N" + std::to_string(info.param.n) + "_" + info.param.method;
+});
 
 // ================================================================================================
 // A03 Andrews' squeezing mechanism
