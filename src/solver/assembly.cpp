@@ -1,6 +1,7 @@
 #include "solver/assembly.hpp"
 
 #include <Eigen/SparseCholesky>
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -14,7 +15,14 @@ namespace loopsim {
 
 double characteristic_length(const Model& model) {
   double L = 0.0;
-  for (const auto& t : model.terms) L = std::max({L, t.s_i.norm(), t.s_j.norm(), t.length});
+  // Offsets on the ground are positions in the world, not sizes of a body: a chain of N pins on
+  // the ground 1 m apart would read as N metres (and, as the rotation scale of the rank analysis,
+  // made every loop row of the N = 10 000 four-bar chain look dependent).
+  for (const auto& t : model.terms) {
+    if (t.bodies[0] != kGround) L = std::max(L, t.s_i.norm());
+    if (t.bodies[1] != kGround) L = std::max(L, t.s_j.norm());
+    L = std::max(L, t.length);
+  }
   return L > 1e-9 ? L : 1.0;
 }
 
@@ -42,6 +50,9 @@ struct LeastSquares {
   std::function<void(const VecX& x, VecX& r, Triplets* J)> evaluate;
   std::function<void(VecX& x, const VecX& dx)> apply;
   std::function<void(VecX& x)> perturb;
+  // The rounding floor of max |r_i| at x (numerics.hpp): what evaluating the rows in double can
+  // resolve. A long chain's rows sit kilometres from the origin, where 1e-12 m is below it.
+  std::function<double(const VecX& x)> floor;
 };
 
 struct LeastSquaresResult {
@@ -56,7 +67,7 @@ struct LeastSquaresResult {
 // factored sparse (LDLᵀ with AMD), so the cost follows the rows' coupling, not their number
 // squared. μ adapts by the gain ratio (Nielsen: shrink after a good step, double after a bad one);
 // a stall (a saddle of ‖r‖², e.g. a straight chain that must fold) is left by a perturbation and a
-// restart.
+// restart. Converged when max |r_i| ≤ tolerance + the rows' rounding floor at x.
 LeastSquaresResult damped_gauss_newton(const LeastSquares& p, VecX& x, double tolerance, int max_iterations,
                                        int max_restarts) {
   LeastSquaresResult res;
@@ -72,24 +83,39 @@ LeastSquaresResult damped_gauss_newton(const LeastSquares& p, VecX& x, double to
       J.setFromTriplets(t.begin(), t.end());
     }
   };
+  auto met = [&](const VecX& at) { return res.residual <= tolerance || (p.floor && res.residual <= tolerance + p.floor(at)); };
   evaluate(x, r, true);
   res.residual = max_abs(r, &res.worst);
-  if (r.size() == 0 || res.residual <= tolerance) {
+  if (r.size() == 0 || met(x)) {
     res.converged = true;
     return res;
   }
   Eigen::SimplicialLDLT<SpMat> ldlt;
-  SpMat identity(r.size(), r.size());
-  identity.setIdentity();
   double mu = 1e-3, nu = 2.0, best = res.residual;
   int since_progress = 0;
+  bool analyzed = false;
+  std::vector<int> pattern_outer, pattern_inner;
   for (res.iterations = 0; res.iterations < max_iterations; ++res.iterations) {
     const SpMat JW = J * p.w_inv.asDiagonal();
     SpMat A = JW * J.transpose();
-    double scale = 1e-300;
-    for (int k = 0; k < A.outerSize(); ++k) scale = std::max(scale, A.coeff(k, k));
-    A += (mu * scale) * identity;
-    ldlt.compute(A);
+    // Marquardt's damping, relative to each row's own diagonal: relative to the largest one (a
+    // slender bar's axial rotation, 1/J' = 1e6) it swamped the point rows of a long chain, whose
+    // steps then shrank to nothing. A row without any entry gets the unit floor.
+    VecX diag = A.diagonal();
+    for (int k = 0; k < diag.size(); ++k) diag(k) = mu * (diag(k) > 0.0 ? diag(k) : 1.0);
+    A += SpMat(diag.asDiagonal());
+    // The pattern of J, hence of A, is normally the same at every iteration: the symbolic analysis
+    // (AMD) is redone only when it changes.
+    const bool same = analyzed && static_cast<size_t>(A.nonZeros()) == pattern_inner.size() &&
+                      std::equal(A.outerIndexPtr(), A.outerIndexPtr() + A.outerSize() + 1, pattern_outer.begin()) &&
+                      std::equal(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros(), pattern_inner.begin());
+    if (!same) {
+      ldlt.analyzePattern(A);
+      pattern_outer.assign(A.outerIndexPtr(), A.outerIndexPtr() + A.outerSize() + 1);
+      pattern_inner.assign(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros());
+      analyzed = true;
+    }
+    ldlt.factorize(A);
     const VecX y = ldlt.solve(r);
     dx = -(JW.transpose() * y);
     x_trial = x;
@@ -105,7 +131,7 @@ LeastSquaresResult damped_gauss_newton(const LeastSquares& p, VecX& x, double to
       mu = std::max(mu * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)), 1e-15);
       nu = 2.0;
       res.residual = max_abs(r, &res.worst);
-      if (res.residual <= tolerance) {
+      if (met(x)) {
         res.converged = true;
         ++res.iterations;
         return res;
@@ -336,6 +362,13 @@ AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOpt
                                   const std::vector<CoordinateTarget>& hold) {
   AssemblyResult res;
   const double L = characteristic_length(model);
+  ConstraintWorkspace rounding_ws(model);
+  if (!options.drivers.empty()) rounding_ws.drivers = options.drivers;
+  VecX rounding;
+  const auto rounding_floor = [&](const VecX& at) {
+    evaluate_constraint_rounding(model, at, rounding_ws, rounding);
+    return rounding.size() ? rounding.maxCoeff() : 0.0;
+  };
   // 1. Close the loops in joint space from the given pose: the tree joints hold exactly, so only
   //    the loops can stay open, and a failure names one of them.
   JointSpace js(model, q, hold, options.drivers);
@@ -348,6 +381,7 @@ AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOpt
     p.w_inv = js.w_inv(L);
     p.evaluate = [&](const VecX& th, VecX& r, Triplets* t) { js(th, r, t); };
     p.apply = [](VecX& th, const VecX& d) { th += d; };
+    p.floor = [&](const VecX& th) { return rounding_floor(js.poses(th)); };
     p.perturb = [&](VecX& th) {
       for (int c = 0; c < th.size(); ++c) th(c) += 0.05 * perturb.uniform() * (js.slider(c) ? L : 1.0);
     };
@@ -372,6 +406,7 @@ AssemblyResult assemble_positions(const Model& model, VecX& q, const AssemblyOpt
   for (int b = 0; b < model.nb(); ++b) p.w_inv.segment<6>(6 * b) << 1, 1, 1, 1 / (L * L), 1 / (L * L), 1 / (L * L);
   p.evaluate = [&](const VecX& x, VecX& r, Triplets* t) { residual(x, r, t); };
   p.apply = [](VecX& x, const VecX& d) { apply_increment(x, d); };
+  p.floor = rounding_floor;
   p.perturb = [&](VecX& x) {
     perturb.apply(x, model.nb(), 0.05 * L, 0.05);
     residual.reset_references();
