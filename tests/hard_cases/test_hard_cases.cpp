@@ -194,9 +194,10 @@ TEST(HardCases, UnassemblableLoopNamesTheWorstConstraint) {
   } catch (const InputError& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find("cannot be assembled"), std::string::npos) << what;
-    // The damped least-squares compromise spreads the 1 m gap over the loop's rows and the
-    // joints': the worst row may be any of them, and it is named with its equation.
-    EXPECT_TRUE(what.find("loop 'close' row '") != std::string::npos || what.find("joint 'j") != std::string::npos) << what;
+    // Assembly closes the loops in joint space first, where the tree joints hold exactly: the row
+    // left open is the loop's, named with its equation, never a tree joint's.
+    EXPECT_NE(what.find("loop 'close' row '"), std::string::npos) << what;
+    EXPECT_EQ(what.find("joint 'j"), std::string::npos) << what;
     EXPECT_NE(what.find("stays violated by"), std::string::npos) << what;
     EXPECT_EQ(what.find('\n'), std::string::npos) << "one line: " << what;
   }
@@ -220,6 +221,43 @@ TEST(HardCases, FarFromTheManifoldAssemblesAndRuns) {
   const RunResult r = sim.run(st, {});
   ASSERT_TRUE(r.ok) << r.failure;
   // Positions enforce every row: π ≤ tolerance (+ a rounding floor far below it on metre-sized models).
+  EXPECT_LE(r.stats.max_position_violation, 1.01 * s.solver.projection_tolerance);
+}
+
+// A leg whose two long rods must swing into place: a crank on the ground at the origin carries two
+// couplers on its tip; rods of 2.5 m pinned on the ground at x = ±3 close on the couplers' tips.
+// In the file's zero pose every link points along +x (the crank along +y), so the rods' tips are
+// 4.6 m and 1.5 m from where they must be, and the right rod must turn by about 150°. DOF 1.
+// Assembly must close both loops from there (each phase of assembly.cpp alone does), and the run
+// that follows stay on the manifold.
+TEST(HardCases, LegWithLongRodsSwingsIntoPlace) {
+  auto pin = [](const std::string& name, const std::string& parent, const std::string& child, const std::string& xyz) {
+    return "  <joint name=\"" + name + "\" type=\"continuous\"><parent link=\"" + parent + "\"/><child link=\"" + child +
+           "\"/><origin xyz=\"" + xyz + "\"/><axis xyz=\"0 0 1\"/></joint>\n";
+  };
+  auto loop = [](const std::string& name, const std::string& pred, const std::string& succ) {
+    return "  <loop name=\"" + name + "\" type=\"revolute\"><predecessor link=\"" + pred +
+           "\"><origin xyz=\"1 0 0\"/></predecessor><successor link=\"" + succ +
+           "\"><origin xyz=\"2.5 0 0\"/></successor><axis xyz=\"0 0 1\"/></loop>\n";
+  };
+  const std::string xml = test::robot(
+      "  <link name=\"ground\"/>\n" + test::massive_link("crank") + test::massive_link("b") + test::massive_link("c") +
+      test::massive_link("rod_r") + test::massive_link("rod_s") + pin("hip", "ground", "crank", "0 0 0") +
+      pin("knee_b", "crank", "b", "0 1 0") + pin("knee_c", "crank", "c", "0 1 0") + pin("pin_r", "ground", "rod_r", "3 0 0") +
+      pin("pin_s", "ground", "rod_s", "-3 0 0") + loop("close_r", "b", "rod_r") + loop("close_s", "c", "rod_s"));
+  const Model m = test::build(xml);
+  Scene s = base_scene(0.5);
+  s.gravity = Vec3(0, -9.81, 0);
+  Simulation sim(m, s);
+  State st = sim.initial_state();
+  ConstraintWorkspace ws(m);
+  VecX phi;
+  evaluate_constraints(m, st.q, ws, phi, nullptr);
+  // Assembly's own tolerance, min(1e-12, projection tolerance), per row; metre-sized rows have a
+  // rounding floor far below it.
+  EXPECT_LE(phi.cwiseAbs().maxCoeff(), 1e-12);
+  const RunResult r = sim.run(st, {});
+  ASSERT_TRUE(r.ok) << r.failure;
   EXPECT_LE(r.stats.max_position_violation, 1.01 * s.solver.projection_tolerance);
 }
 
