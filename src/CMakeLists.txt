@@ -30,6 +30,7 @@ add_library(loopsim_core
   sim/reactions.cpp
   io/csv_outputs.cpp
   io/reference_error.cpp
+  io/files.cpp
 )
 add_library(loopsim::core ALIAS loopsim_core)
 target_include_directories(loopsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

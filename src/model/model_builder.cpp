@@ -252,10 +252,11 @@ class Builder {
       if (m_.links[l].body == kGround) m_.links[l].X_BL = X_TL_[l];  // root frame = world
   }
 
+  // stableNorm: an axis like (-1e308, 0, 1e308) is a direction; its plain norm overflows to inf.
   static Vec3 unit_axis(const JointSpec& j, const Vec3& a, const char* which) {
-    if (!a.allFinite() || a.norm() < 1e-12)
+    if (!a.allFinite() || a.stableNorm() < 1e-12)
       throw InputError(j.where, std::string(j.is_loop ? "loop '" : "joint '") + j.name + "' has a zero " + which);
-    return a.normalized();
+    return a.stableNormalized();
   }
 
   Joint make_joint(const JointSpec& j, int p_link, int c_link) {
@@ -273,7 +274,7 @@ class Builder {
     out.X_SJ = m_.links[c_link].X_BL * j.X_CJ;
     const bool needs_axis = j.type != JointType::Fixed && j.type != JointType::Floating &&
                             j.type != JointType::Spherical && j.type != JointType::Distance;
-    out.axis = needs_axis ? unit_axis(j, j.axis, "<axis>") : (j.axis.norm() > 0 ? j.axis.normalized() : Vec3::UnitX());
+    out.axis = needs_axis ? unit_axis(j, j.axis, "<axis>") : (j.axis.allFinite() && j.axis.stableNorm() > 0 ? j.axis.stableNormalized() : Vec3::UnitX());
     if (j.type == JointType::Universal) {
       if (!j.axis2)
         throw InputError(j.where, std::string(j.is_loop ? "loop '" : "joint '") + j.name + "' is universal but has no <axis2>");
@@ -439,9 +440,9 @@ class Builder {
       out.body = m_.links[l].body;
       if (out.body == kGround) throw InputError(t.where, what + " is on link '" + t.link + "', which is welded to the ground");
       if (!(t.radius > 0.0) || !(t.width >= 0.0)) throw InputError(t.where, what + " needs radius > 0 and width >= 0");
-      if (!(t.axis.norm() > 1e-12)) throw InputError(t.where, what + " has a zero <axis>");
+      if (!t.axis.allFinite() || !(t.axis.stableNorm() > 1e-12)) throw InputError(t.where, what + " has a zero <axis>");
       out.center = m_.links[l].X_BL * t.center;
-      out.axis = (m_.links[l].X_BL.R * t.axis).normalized();
+      out.axis = (m_.links[l].X_BL.R * t.axis.stableNormalized()).normalized();
       out.radius = t.radius;
       out.width = t.width;
       out.groups = t.groups;

@@ -40,6 +40,7 @@ struct SolverSettings {
   double baumgarte_alpha = 10.0;       // 1/s
   double baumgarte_beta = 10.0;        // 1/s
   SourceLocation where;
+  SourceLocation step_where, max_step_where;  // the keys' lines (where until given)
 };
 
 // `vehicle`: what the vehicle effects and channels refer to.
@@ -122,11 +123,22 @@ struct OutputSettings {
   bool all_reactions = false;          // reactions: all
   std::vector<std::string> reactions;  // or a list of joint/loop names: reactions.csv
   SourceLocation where;
+  SourceLocation every_where;          // the key's line (where until given)
 };
 
 struct RenderSettings {
   bool enabled = false;
   std::map<std::string, std::string> values;  // other keys, kept as text for the renderer
+  SourceLocation where;
+};
+
+// `limits`: what a scene may imply before it runs, so that values that can never finish
+// (solver.step: 1e-300, outputs.every: 1e-300, render.fps: 1e9) are refused up front. Raise them
+// (--set limits.max_steps=1e10) for a run that really needs more.
+struct LimitSettings {
+  double max_steps = 1e8;              // fixed steps: duration / solver.step (rk4, implicit), or / solver.max_step
+  double max_rows = 1e7;               // rows per CSV: duration / outputs.every + 1
+  double max_frames = 1e5;             // frames: duration · render.fps + 1
   SourceLocation where;
 };
 
@@ -155,6 +167,7 @@ struct Scene {
   SolverSettings solver;
   OutputSettings outputs;
   RenderSettings render;
+  LimitSettings limits;
 };
 
 }  // namespace loopsim

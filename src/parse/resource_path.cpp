@@ -40,6 +40,13 @@ std::optional<std::string> resolve_resource(const std::string& uri, const std::s
     const auto slash = rest.find('/');
     const std::string name = rest.substr(0, slash);
     const std::string inside = slash == std::string::npos ? "" : rest.substr(slash + 1);
+    // The path stays inside the package: `..` that climbs out of it (or an absolute rest) would
+    // let a model name any file on the machine.
+    if (name.empty() || name == "." || name == "..")
+      throw std::invalid_argument("'" + uri + "' names no package");
+    const fs::path normal = fs::path(inside).lexically_normal();
+    if (fs::path(inside).is_absolute() || (!normal.empty() && *normal.begin() == ".."))
+      throw std::invalid_argument("'" + uri + "' leaves its package (a '..' above the package root)");
     for (const auto& dir : package_path) {
       candidates.push_back(fs::path(dir) / name / inside);
       if (fs::path(dir).filename() == name) candidates.push_back(fs::path(dir) / inside);

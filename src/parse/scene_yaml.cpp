@@ -7,6 +7,9 @@
 // "--set" instead, since the file's lines say nothing about them.
 #include "parse/scene_yaml.hpp"
 
+#include "common/text.hpp"
+#include "io/files.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -26,7 +29,8 @@ using Keys = std::vector<std::string>;
 // The keys of each map with fixed keys, in documentation order (listed by "unknown key" errors).
 const Keys kSceneKeys = {"model",    "duration",      "gravity", "initial", "effects",     "loads",  "vehicle",
                          "tires",    "steering",      "speed_control", "aero", "equilibrium", "reference", "solver",
-                         "outputs", "render"};
+                         "outputs", "render", "limits"};
+const Keys kLimitKeys = {"max_steps", "max_rows", "max_frames"};
 const Keys kInitialKeys = {"joints", "hold", "velocity"};
 const Keys kVehicleKeys = {"chassis"};
 const Keys kTireKeys = {"model", "road_height"};
@@ -162,6 +166,7 @@ Level level_at(const Keys& path) {
     if (top == "aero") return {true, &kAeroKeys};
     if (top == "equilibrium") return {true, &kEquilibriumKeys};
     if (top == "reference") return {true, &kReferenceKeys};
+    if (top == "limits") return {true, &kLimitKeys};
   }
   if (top == "initial") {
     if (n == 1) return {true, &kInitialKeys};
@@ -221,6 +226,30 @@ void apply_override(YAML::Node root, const std::string& text, std::set<std::stri
   }
 }
 
+// A scene's tree as its reader sees it, with every alias expanded, is bounded: a "billion laughs"
+// document (each level an alias list of the one below) is a few lines and expands without end.
+// The count stops at the bound, so the check costs at most kMaxNodes visits.
+constexpr long kMaxNodes = 1'000'000;
+
+void check_expanded_size(const YAML::Node& root, const std::string& file) {
+  long visited = 0;
+  std::vector<YAML::Node> stack{root};
+  while (!stack.empty()) {
+    const YAML::Node node = stack.back();
+    stack.pop_back();
+    if (++visited > kMaxNodes)
+      throw InputError({file, line_of(node)}, "the scene expands to more than " + std::to_string(kMaxNodes) +
+                                                  " YAML nodes (aliases of aliases?); a scene is far smaller");
+    if (node.IsSequence())
+      for (size_t i = 0; i < node.size(); ++i) stack.push_back(node[i]);
+    else if (node.IsMap())
+      for (auto it = node.begin(); it != node.end(); ++it) {
+        stack.push_back(it->first);
+        stack.push_back(it->second);
+      }
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Conversion
 
@@ -266,7 +295,7 @@ class Reader {
     // Sections the file omits are located at the file itself.
     const SourceLocation none{file_, 0};
     s.model_where = s.hold_where = s.effects_where = s.solver.where = s.outputs.where = s.render.where = none;
-    s.initial_velocity_where = s.vehicle.where = s.tires.where = s.equilibrium.where = none;
+    s.initial_velocity_where = s.vehicle.where = s.tires.where = s.equilibrium.where = s.limits.where = none;
 
     const Field top{root, "", line_of(root), false};
     const Map m = map(top, &kSceneKeys, "a map of keys");
@@ -324,17 +353,50 @@ class Reader {
         s.reference = reference(e.value, base_dir);
         s.reference->where = where(e);
       } else if (key == "solver") {
-        s.solver = solver(e.value);
+        s.solver = solver(e.value, where(e));
         s.solver.where = where(e);
       } else if (key == "outputs") {
-        s.outputs = outputs(e.value);
+        s.outputs = outputs(e.value, where(e));
         s.outputs.where = where(e);
+      } else if (key == "limits") {
+        for (const Entry& v : map(e.value, &kLimitKeys, "a map of limits").entries) {
+          double& limit = v.name() == "max_steps" ? s.limits.max_steps : v.name() == "max_rows" ? s.limits.max_rows : s.limits.max_frames;
+          limit = number(v.value, Bound::positive);
+        }
+        s.limits.where = where(e);
       } else if (key == "render") {
         s.render = render(e.value);
         s.render.where = where(e);
       }
     }
+    check_limits(s);
     return s;
+  }
+
+  // What the settings imply, against `limits` (frames are checked by the renderer's caller, which
+  // reads render.fps).
+  static void check_limits(const Scene& s) {
+    auto text = [](double x) {
+      std::ostringstream o;
+      o.precision(3);
+      o << x;
+      return o.str();
+    };
+    const bool fixed = s.solver.integrator == "rk4" || s.solver.integrator == "implicit";
+    if (fixed || s.solver.max_step > 0) {
+      const double h = fixed ? (s.solver.max_step > 0 ? std::min(s.solver.step, s.solver.max_step) : s.solver.step) : s.solver.max_step;
+      const double steps = s.duration / h;
+      if (!(steps <= s.limits.max_steps))
+        throw InputError(fixed && !(s.solver.max_step > 0 && s.solver.max_step < s.solver.step) ? s.solver.step_where : s.solver.max_step_where,
+                         std::string(fixed ? "solver.step" : "solver.max_step") + " = " + text(h) + " s over duration " + text(s.duration) +
+                             " s implies " + text(steps) + " steps, above limits.max_steps = " + text(s.limits.max_steps) +
+                             " (raise it, e.g. --set limits.max_steps=" + text(std::ceil(steps)) + ", if the run really needs them)");
+    }
+    const double rows = s.duration / s.outputs.every + 1;
+    if (!(rows <= s.limits.max_rows))
+      throw InputError(s.outputs.every_where, "outputs.every = " + text(s.outputs.every) + " s over duration " + text(s.duration) +
+                                                  " s implies " + text(rows) + " rows per CSV, above limits.max_rows = " + text(s.limits.max_rows) +
+                                                  " (raise it, e.g. --set limits.max_rows=" + text(std::ceil(rows)) + ", if the run really needs them)");
   }
 
  private:
@@ -373,6 +435,7 @@ class Reader {
       const Entry e{{it->first, path, key_line, key_from_override},
                     {it->second, path, it->second.IsNull() ? key_line : line_of(it->second),
                      f.from_override || overridden_.count(path) > 0}};
+      if (!known) valid_text(e.key, e.name());  // a name chosen by the scene (joint, point)
       if (known && !contains(*known, e.name()))
         fail(e.key, "unknown key " + quote(e.key.path) + " (known: " + join(*known) + ")");
       if (const Entry* first = m.find(e.name()))
@@ -422,7 +485,14 @@ class Reader {
 
   std::string text(const Field& f, const std::string& expected) const {
     if (!f.node.IsScalar() || f.node.Scalar().empty()) fail_type(f, expected);
+    valid_text(f, f.node.Scalar());
     return f.node.Scalar();
+  }
+
+  // Names and paths end up in CSV headers, messages and open(): UTF-8 without control characters.
+  void valid_text(const Field& f, const std::string& value) const {
+    const std::string problem = text_problem(value);
+    if (!problem.empty()) fail(f, quote(f.path) + " " + problem + "; names and paths must be UTF-8 text without control characters");
   }
 
   // One of `options`; `what` names the kind of value ("method") in the message.
@@ -591,8 +661,9 @@ class Reader {
     return r;
   }
 
-  SolverSettings solver(const Field& f) const {
+  SolverSettings solver(const Field& f, const SourceLocation& section) const {
     SolverSettings s;
+    s.step_where = s.max_step_where = section;
     for (const Entry& e : map(f, &kSolverKeys, "a map of solver settings").entries) {
       const std::string& key = e.name();
       const Field& v = e.value;
@@ -605,9 +676,9 @@ class Reader {
       else if (key == "tolerance")
         s.tolerance = number(v, Bound::positive);
       else if (key == "step")
-        s.step = number(v, Bound::positive);
+        s.step = number(v, Bound::positive), s.step_where = where(e);
       else if (key == "max_step")
-        s.max_step = number(v, Bound::non_negative);  // 0: no limit
+        s.max_step = number(v, Bound::non_negative), s.max_step_where = where(e);  // 0: no limit
       else if (key == "projection_tolerance")
         s.projection_tolerance = number(v, Bound::positive);
       else if (key == "max_projection_iterations")
@@ -624,12 +695,13 @@ class Reader {
     return s;
   }
 
-  OutputSettings outputs(const Field& f) const {
+  OutputSettings outputs(const Field& f, const SourceLocation& section) const {
     OutputSettings o;
+    o.every_where = section;
     for (const Entry& e : map(f, &kOutputKeys, "a map of output settings").entries) {
       const std::string& key = e.name();
       if (key == "every")
-        o.every = number(e.value, Bound::positive);
+        o.every = number(e.value, Bound::positive), o.every_where = where(e);
       else if (key == "bodies")
         selection(e.value, o.all_bodies, o.bodies);
       else if (key == "joints")
@@ -687,14 +759,7 @@ const std::vector<std::string>& known_effects() {
 }
 
 Scene parse_scene_file(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    std::error_code ec;
-    throw InputError({path, 0}, fs::exists(path, ec) ? "cannot read the file" : "no such file");
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_scene_string(text.str(), path, fs::path(path).parent_path().string(), overrides);
+  return parse_scene_string(read_regular_file(path), path, fs::path(path).parent_path().string(), overrides);
 }
 
 Scene parse_scene_string(const std::string& yaml, const std::string& file, const std::string& base_dir,
@@ -702,22 +767,19 @@ Scene parse_scene_string(const std::string& yaml, const std::string& file, const
   YAML::Node root = load_document(yaml, file);
   std::set<std::string> written;
   for (const std::string& o : overrides) apply_override(root, o, written);
+  check_expanded_size(root, file);
   return Reader(file, std::move(written)).scene(root, base_dir);
 }
 
 void write_scene_copy(const std::string& scene_path, const Scene& scene, const std::string& destination) {
-  std::ifstream in(scene_path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  YAML::Node root = load_document(text.str(), scene_path);
+  YAML::Node root = load_document(read_regular_file(scene_path), scene_path);
   root["model"] = fs::absolute(scene.model).lexically_normal().string();
   if (scene.reference && !scene.reference->file.empty() && root["reference"] && root["reference"]["file"])
     root["reference"]["file"] = fs::absolute(scene.reference->file).lexically_normal().string();
   YAML::Emitter out;
   out << root;
-  std::ofstream f(destination, std::ios::binary);
-  f << "# copy of " << scene_path << " written by loopsim run (model and reference paths made absolute)\n" << out.c_str() << "\n";
-  if (!f) throw InputError({destination, 0}, "cannot write the scene copy");
+  write_file_atomic(destination, "# copy of " + SourceLocation::one_line(scene_path) +
+                                     " written by loopsim run (model and reference paths made absolute)\n" + out.c_str() + "\n");
 }
 
 }  // namespace loopsim

@@ -1,6 +1,9 @@
 // The one translation unit that includes urdfdom and tinyxml2 (DESIGN.md §7.5).
 #include "parse/urdf.hpp"
 
+#include "common/text.hpp"
+#include "io/files.hpp"
+
 #include <console_bridge/console.h>
 #include <tinyxml2.h>
 #include <urdf_parser/urdf_parser.h>
@@ -213,6 +216,13 @@ class Reader {
       // Every number is checked here, with its line, before urdfdom (which has no lines, and
       // would let "nan" through) reads it.
       if (const size_t n = numeric_arity(tag, name)) numbers(e, name.c_str(), a->Value(), n);
+      // Names become CSV columns and appear in messages; paths are opened.
+      static const std::set<std::string> names{"name", "link", "joint", "filename"};
+      if (names.count(name)) {
+        const std::string problem = text_problem(a->Value());
+        if (!problem.empty())
+          throw InputError(at(e), "<" + tag + "> attribute '" + name + "' " + problem + "; names and paths must be UTF-8 text without control characters");
+      }
     }
     for (const XMLElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) {
       if (!s->children.count(c->Name())) {
@@ -348,7 +358,7 @@ class Reader {
       parent_of[cl] = e;
       if (const XMLElement* a = e->FirstChildElement("axis")) {
         const Vec3 axis = vec3(a, "xyz", Vec3::UnitX());
-        if (axis.norm() < 1e-12 && type != "fixed" && type != "floating")
+        if (axis.stableNorm() < 1e-12 && type != "fixed" && type != "floating")
           throw InputError(at(a), what + " has a zero <axis>");
       }
       if (const XMLElement* mimic = e->FirstChildElement("mimic")) {
@@ -427,7 +437,12 @@ class Reader {
           std::vector<std::string> path = options_.package_path;
           for (auto& p : default_package_path()) path.push_back(p);
           std::vector<std::string> searched;
-          auto found = resolve_resource(m->filename, base_dir_, path, &searched);
+          std::optional<std::string> found;
+          try {
+            found = resolve_resource(m->filename, base_dir_, path, &searched);
+          } catch (const std::invalid_argument& e) {
+            throw InputError(at(mesh_line), "link '" + link + "': mesh " + e.what());
+          }
           if (!found) {
             std::string list;
             for (size_t i = 0; i < searched.size() && i < 3; ++i) list += (i ? ", " : "") + searched[i];
@@ -539,12 +554,12 @@ class Reader {
   void read_axes(const XMLElement* e, JointSpec& j) const {
     if (const XMLElement* a = e->FirstChildElement("axis")) {
       j.axis = vec3(a, "xyz", Vec3::UnitX());
-      if (j.axis.norm() < 1e-12 && j.type != JointType::Spherical && j.type != JointType::Fixed && j.type != JointType::Distance)
+      if (j.axis.stableNorm() < 1e-12 && j.type != JointType::Spherical && j.type != JointType::Fixed && j.type != JointType::Distance)
         throw InputError(at(a), (j.is_loop ? "loop '" : "joint '") + j.name + "' has a zero <axis>");
     }
     if (const XMLElement* a = e->FirstChildElement("axis2")) {
       j.axis2 = vec3(a, "xyz", Vec3::UnitY());
-      if (j.axis2->norm() < 1e-12) throw InputError(at(a), "loop '" + j.name + "' has a zero <axis2>");
+      if (j.axis2->stableNorm() < 1e-12) throw InputError(at(a), "loop '" + j.name + "' has a zero <axis2>");
     }
     if (j.type == JointType::Universal && !j.axis2)
       throw InputError(at(e), "universal loop '" + j.name + "' needs an <axis2> element (its second axis)");
@@ -731,17 +746,7 @@ class Reader {
   }
 };
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    std::error_code ec;
-    const bool exists = std::filesystem::exists(path, ec);
-    throw InputError({path, 0}, exists ? "cannot read the file" : "no such file");
-  }
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string read_file(const std::string& path) { return read_regular_file(path); }
 
 }  // namespace
 

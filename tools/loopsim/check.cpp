@@ -64,6 +64,9 @@ int run(const Options& o) {
   MobilityReport rep;
   try {
     model = load_model(o.model, uo, diag);
+    // Every link welded to the ground: nothing moves, there is nothing to analyse or simulate.
+    if (model.nb() == 0)
+      throw InputError(model.links.empty() ? SourceLocation{model.file, 0} : model.links.front().where, "model '" + model.name + "' has no moving body: every link is welded to the ground (fixed joints only)");
     rep = analyze_mobility(model);
   } catch (const InputError& e) {
     for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";
@@ -72,6 +75,15 @@ int run(const Options& o) {
   }
   for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";
   const auto types = by_type(model);
+  // Meshes named by absolute or file:// paths: allowed, but the model then reads files outside its
+  // folder and packages, which a user should see before running a model from elsewhere.
+  std::vector<std::pair<std::string, std::string>> outside;  // link, path as written
+  for (const Link& l : model.links)
+    for (const VisualSpec& v : l.visuals) {
+      const std::string& uri = v.geometry.mesh_uri;
+      if (v.geometry.kind == GeometrySpec::Kind::Mesh && (uri.rfind("file://", 0) == 0 || (!uri.empty() && uri[0] == '/')))
+        outside.emplace_back(l.name, uri);
+    }
 
   if (o.json) {
     nlohmann::ordered_json j;
@@ -109,6 +121,8 @@ int run(const Options& o) {
       const auto q = label.rfind(" row '");
       red.push_back({{"row", r}, {"joint", name}, {"equation", label.substr(q + 6, label.size() - q - 7)}});
     }
+    j["absolute_meshes"] = nlohmann::json::array();
+    for (const auto& [link, uri] : outside) j["absolute_meshes"].push_back({{"link", link}, {"path", uri}});
     j["warnings"] = nlohmann::json::array();
     for (const auto& w : diag.warnings) j["warnings"].push_back(w.str());
     std::cout << j.dump(2) << "\n";
@@ -151,6 +165,10 @@ int run(const Options& o) {
   } else {
     out << "Redundant rows (" << rep.redundant_rows.size() << ", dependent on the rows before them):\n";
     for (int r : rep.redundant_rows) out << "  " << model.row_labels[r] << "\n";
+  }
+  if (!outside.empty()) {
+    out << "Meshes by absolute path (read from outside the model's folder and packages):\n";
+    for (const auto& [link, uri] : outside) out << "  link '" << link << "': " << uri << "\n";
   }
   std::cout << out.str();
   return kExitOk;

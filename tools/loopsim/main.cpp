@@ -1,6 +1,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "common/error.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"loopsim: dynamics of mechanisms with kinematic loops, from URDF with loop-closing joints"};
@@ -12,8 +13,17 @@ int main(int argc, char** argv) {
   auto sweep = loopsim::cli::add_sweep(app);
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : loopsim::cli::kExitBadInput;
+    // One line, in the shape of every other error (the command line has no file: "loopsim:0").
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::cerr << "loopsim:0: error: " << loopsim::SourceLocation::one_line(e.what()) << " (loopsim --help lists the options)\n";
+    return loopsim::cli::kExitBadInput;
   }
   try {
     if (app.got_subcommand("check")) return check();
@@ -21,7 +31,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("render")) return render();
     if (app.got_subcommand("sweep")) return sweep();
   } catch (const std::exception& e) {
-    std::cerr << "loopsim: error: " << e.what() << "\n";
+    std::cerr << "loopsim:0: error: " << loopsim::SourceLocation::one_line(e.what()) << "\n";
     return loopsim::cli::kExitFailed;
   }
   return loopsim::cli::kExitOk;
