@@ -1,6 +1,8 @@
 #include "io/csv_outputs.hpp"
 
 #include <cerrno>
+#include <cmath>
+#include <sstream>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -10,26 +12,57 @@
 
 namespace loopsim {
 
+std::string csv_field(const std::string& text) {
+  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
+  std::string out = "\"";
+  for (const char c : text) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
 CsvFile::CsvFile(const std::string& path) : path_(path) {
   f_ = std::fopen(path.c_str(), "w");
-  if (!f_) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  if (!f_) failed(errno);
 }
 
 CsvFile::~CsvFile() {
   if (f_) std::fclose(f_);
 }
 
+void CsvFile::failed(int error_number) const {
+  throw OutputError("cannot write " + path_ + ": " + std::strerror(error_number ? error_number : EIO));
+}
+
+void CsvFile::close() {
+  if (!f_) return;
+  std::FILE* f = f_;
+  f_ = nullptr;
+  errno = 0;
+  if (std::fclose(f) != 0) failed(errno);
+}
+
 void CsvFile::header(const std::vector<std::string>& columns) {
-  for (size_t i = 0; i < columns.size(); ++i) std::fprintf(f_, i ? ",%s" : "%s", columns[i].c_str());
-  std::fputc('\n', f_);
-  std::fflush(f_);
+  columns_ = columns;
+  std::string line;
+  for (size_t i = 0; i < columns.size(); ++i) line += (i ? "," : "") + csv_field(columns[i]);
+  line += '\n';
+  errno = 0;
+  if (std::fputs(line.c_str(), f_) < 0 || std::fflush(f_) != 0) failed(errno);
 }
 
 void CsvFile::row(const std::vector<double>& values) {
+  for (size_t i = 0; i < values.size(); ++i)
+    if (!std::isfinite(values[i])) {
+      std::ostringstream m;
+      m.precision(6);
+      m << "t = " << values[0] << " s: " << (i < columns_.size() ? columns_[i] : "column " + std::to_string(i)) << " is not finite ("
+        << values[i] << "); it was not written to " << path_;
+      throw OutputError(m.str());
+    }
   // 16 significant digits: a value read back differs from the computed one by at most ~1 ulp·10.
-  for (size_t i = 0; i < values.size(); ++i) std::fprintf(f_, i ? ",%.16g" : "%.16g", values[i]);
-  std::fputc('\n', f_);
-  std::fflush(f_);
+  errno = 0;
+  for (size_t i = 0; i < values.size(); ++i)
+    if (std::fprintf(f_, i ? ",%.16g" : "%.16g", values[i]) < 0) failed(errno);
+  if (std::fputc('\n', f_) == EOF || std::fflush(f_) != 0) failed(errno);
 }
 
 BodiesCsv::BodiesCsv(const Model& model, const OutputSettings& out, const std::string& path) : model_(model), csv_(path) {

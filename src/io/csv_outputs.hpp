@@ -1,7 +1,10 @@
 // Trajectory outputs as CSV (first column t, one header row, SI units): bodies.csv (URDF link
 // frames in the world), joints.csv (coordinate and rate of every 1-DOF joint and loop), points.csv
 // (world position and velocity of named link points). Each row is flushed as it is written, so a
-// run that fails leaves valid files with the rows up to the failure.
+// run that fails leaves valid files with the rows up to the failure. Every write, flush and close
+// is checked (OutputError naming the file); a value that is not finite is never written (OutputError
+// naming the time and the column). Header fields holding a comma, a quote or a newline are quoted
+// as RFC 4180 says.
 #pragma once
 
 #include <cstdio>
@@ -16,22 +19,32 @@ namespace loopsim {
 
 class CsvFile {
  public:
-  explicit CsvFile(const std::string& path);  // throws std::runtime_error when it cannot be created
+  explicit CsvFile(const std::string& path);  // throws OutputError when it cannot be created
   ~CsvFile();
   CsvFile(const CsvFile&) = delete;
   CsvFile& operator=(const CsvFile&) = delete;
   void header(const std::vector<std::string>& columns);
   void row(const std::vector<double>& values);
+  void close();  // checked; the destructor closes unchecked when close() was not called
+  const std::string& path() const { return path_; }
 
  private:
   std::FILE* f_ = nullptr;
   std::string path_;
+  std::vector<std::string> columns_;
+  [[noreturn]] void failed(int error_number) const;
 };
+
+// A CSV field as RFC 4180 writes it: quoted when it holds a comma, a double quote or a line break,
+// with each double quote doubled.
+std::string csv_field(const std::string& text);
+
 
 class BodiesCsv : public OutputSink {
  public:
   BodiesCsv(const Model& model, const OutputSettings& out, const std::string& path);
   void sample(double t, const VecX& q, const VecX& v, const VecX& z) override;
+  void close() override { csv_.close(); }
 
  private:
   const Model& model_;
@@ -44,6 +57,7 @@ class JointsCsv : public OutputSink {
  public:
   JointsCsv(const Model& model, const OutputSettings& out, const std::string& path);
   void sample(double t, const VecX& q, const VecX& v, const VecX& z) override;
+  void close() override { csv_.close(); }
 
  private:
   const Model& model_;
@@ -57,6 +71,7 @@ class PointsCsv : public OutputSink {
  public:
   PointsCsv(const Model& model, const OutputSettings& out, const std::string& path);
   void sample(double t, const VecX& q, const VecX& v, const VecX& z) override;
+  void close() override { csv_.close(); }
 
  private:
   const Model& model_;

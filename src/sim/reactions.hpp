@@ -80,6 +80,9 @@ class ReactionsCsv : public OutputSink {
   // The joints of sim.scene().outputs.reactions; throws InputError (at outputs) for unknown names.
   ReactionsCsv(Simulation& sim, const std::string& csv_path);
   void sample(double t, const VecX& q, const VecX& v, const VecX& z) override;
+  void close() override {
+    if (csv_) csv_->close();
+  }
 
   // The reactions of joints() at (t, q, v, z), and the same as one CSV row (t first).
   std::vector<JointReaction> evaluate(double t, const VecX& q, const VecX& v, const VecX& z);

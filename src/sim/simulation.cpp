@@ -47,6 +47,8 @@ VecX hermite(double t, double t0, const VecX& y0, const VecX& f0, double t1, con
 
 Simulation::Simulation(const Model& model, const Scene& scene)
     : model_(model), scene_(scene), effects_(make_effects(model, scene)), method_(method_from_string(scene.solver.method)) {
+  if (model.nb() == 0)
+    throw InputError(scene.model_where, "model " + model.file + " has no moving body: every link is welded to the ground (fixed joints only); there is nothing to simulate");
   BaumgarteGains gains;
   gains.enabled = method_ == Method::Baumgarte;
   gains.alpha = scene.solver.baumgarte_alpha;
@@ -271,6 +273,11 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
     size_t next_break = 0;
     VecX y_raw, f_raw;
     while (t < T * (1 - 1e-12)) {
+      if (stop_ && *stop_) {
+        res.interrupted = true;
+        fail("interrupted");
+        break;
+      }
       const double t0 = t;
       const VecX y0 = y, f0 = integrator->derivative();
       while (next_break < breaks.size() && breaks[next_break] <= t * (1 + 1e-12)) ++next_break;
@@ -279,6 +286,10 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
       const bool at_break = next_break < breaks.size() && target - t < 1e-12 * std::max(1.0, target);
       if (at_break) t = target;
       if (T - t < 1e-12 * T) t = T;  // land exactly on the end time
+      if (!(t > t0)) {
+        fail("the step did not advance the time (t + h == t): the step size is below the resolution of t");
+        break;
+      }
       // At a corner the projections below apply the jump of the drivers' rates: samples before
       // the corner are interpolated towards the state the step reached, before the jump.
       if (at_break) {
@@ -358,6 +369,11 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
     // The last sample at T when a clock does not divide the duration.
     for (Clock& c : clocks)
       if (res.ok && std::abs((c.next - 1) * c.period - T) > 1e-9 * T) emit(c, T, y);
+  } catch (const OutputError& e) {
+    // A file that cannot be written, or a value that is not finite: the run stops, the rows
+    // before stay valid.
+    res.output_failed = true;
+    fail(e.what());
   } catch (const IntegrationError& e) {
     std::string why = std::string("the integrator failed: ") + e.what();
     if (previous_singular) {

@@ -4,6 +4,7 @@
 // figure counted.
 #pragma once
 
+#include <csignal>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -30,6 +31,8 @@ class OutputSink {
   virtual double period() const { return 0.0; }
   // z: the effects' auxiliary states (Effects::aux_size(), often empty).
   virtual void sample(double t, const VecX& q, const VecX& v, const VecX& z) = 0;
+  // Closes what the sink writes, checked (OutputError); sample() throws OutputError too.
+  virtual void close() {}
 };
 
 struct RunStats {
@@ -52,6 +55,8 @@ struct RunStats {
 
 struct RunResult {
   bool ok = true;
+  bool interrupted = false;              // the stop flag was raised (SIGINT, SIGTERM): ok is false
+  bool output_failed = false;            // a sink could not write (OutputError): ok is false
   std::string failure;                   // one line: time, what failed, the worst constraint
   double t_end = 0.0;
   RunStats stats;
@@ -73,6 +78,10 @@ class Simulation {
   // Runs to scene.duration (or until the simulation fails; the rows written so far stay valid).
   RunResult run(State& state, const std::vector<OutputSink*>& sinks,
                 const std::function<void(double t, double wall)>& progress = {});
+
+  // A flag (set by a signal handler) checked before every step: when it is non-zero the run stops
+  // there, as a clean end (RunResult::interrupted) with the samples so far written.
+  void set_stop_flag(const volatile std::sig_atomic_t* flag) { stop_ = flag; }
 
   const Effects& effects() const { return effects_; }
   // Rows found redundant at the assembled initial pose and switched off in every solve.
@@ -96,6 +105,7 @@ class Simulation {
   ProjectionOptions projection_;
   std::vector<int> redundant_;
   std::optional<EquilibriumResult> equilibrium_;
+  const volatile std::sig_atomic_t* stop_ = nullptr;
   void settle(VecX& q, const std::vector<DriverMotion>& drivers);
 };
 

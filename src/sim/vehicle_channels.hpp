@@ -29,6 +29,9 @@ class VehicleChannels : public OutputSink {
   // lacks tyres fl, fr, rl and rr, or the tires effect is not named.
   VehicleChannels(Simulation& sim, const std::string& csv_path);
   void sample(double t, const VecX& q, const VecX& v, const VecX& z) override;
+  void close() override {
+    if (csv_) csv_->close();
+  }
 
   static const std::vector<std::string>& columns();
   // One row at (t, q, v, z), in columns() order.

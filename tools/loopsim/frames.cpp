@@ -1,6 +1,11 @@
 #include "frames.hpp"
 
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
@@ -8,7 +13,10 @@
 #include "dynamics/constraints.hpp"
 #include "dynamics/kinematics.hpp"
 #include "render/overlay.hpp"
+#include "io/files.hpp"
 #include "render/png_io.hpp"
+
+extern char** environ;
 
 namespace loopsim::cli {
 
@@ -23,10 +31,10 @@ FrameWriter::FrameWriter(const Model& model, const render::FrameSettings& settin
   }
   fs::create_directories(frames_dir_);
   for (const auto& e : fs::directory_iterator(frames_dir_))
-    if (e.path().filename().string().rfind("frame_", 0) == 0) fs::remove(e.path());
+    if (e.path().filename().string().rfind("frame_", 0) == 0 || e.path().filename().string().rfind("index.csv.tmp", 0) == 0)
+      fs::remove(e.path());
   renderer_ = std::make_unique<render::Renderer>(settings_.options);
-  index_.open(frames_dir_ / "index.csv");
-  index_ << "frame,time\n";
+  write_index();
   encoder_ = std::thread([this] { encode_loop(); });
 }
 
@@ -49,12 +57,32 @@ void FrameWriter::encode_loop() {
     }
     cv_.notify_all();
     try {
-      render::write_png(job.first, job.second, settings_.compression);
+      const std::string tmp = job.first + ".tmp";
+      render::write_png(tmp, job.second, settings_.compression);
+      if (std::rename(tmp.c_str(), job.first.c_str()) != 0)
+        throw OutputError("cannot write " + job.first + ": " + std::strerror(errno));
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++written_;
+      if (std::chrono::steady_clock::now() - index_time_ > std::chrono::milliseconds(200)) write_index();
     } catch (const std::exception& e) {
       std::lock_guard<std::mutex> lock(mutex_);
       if (error_.empty()) error_ = e.what();
+      std::remove((job.first + ".tmp").c_str());
     }
   }
+}
+
+void FrameWriter::write_index() {
+  if (written_ == indexed_ && written_ > 0) return;
+  std::string text = "frame,time\n";
+  char row[64];
+  for (long k = 0; k < written_; ++k) {
+    std::snprintf(row, sizeof row, "%ld,%.17g\n", k, times_[k]);
+    text += row;
+  }
+  write_file_atomic((frames_dir_ / "index.csv").string(), text, false);
+  indexed_ = written_;
+  index_time_ = std::chrono::steady_clock::now();
 }
 
 void FrameWriter::frame(double t, const std::vector<Transform>& X_WL, double channel) {
@@ -73,11 +101,11 @@ void FrameWriter::frame(double t, const std::vector<Transform>& X_WL, double cha
   }
   char name[32];
   std::snprintf(name, sizeof name, "frame_%06ld.png", count_);
-  index_ << count_ << "," << t << "\n";
   {
     std::unique_lock<std::mutex> lock(mutex_);
     cv_.wait(lock, [&] { return queue_.size() < 4; });  // bounded: at most four frames in memory
-    if (!error_.empty()) throw render::RenderError(error_);
+    if (!error_.empty()) throw OutputError(error_);
+    times_.push_back(t);
     queue_.emplace_back((frames_dir_ / name).string(), std::move(image));
   }
   cv_.notify_all();
@@ -92,8 +120,16 @@ void FrameWriter::finish() {
   }
   cv_.notify_all();
   if (encoder_.joinable()) encoder_.join();
-  index_.flush();
-  if (!error_.empty()) throw render::RenderError(error_);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    try {
+      indexed_ = -1;  // written once more, whatever the throttle says
+      write_index();
+    } catch (const std::exception& e) {
+      if (error_.empty()) error_ = e.what();
+    }
+  }
+  if (!error_.empty()) throw OutputError(error_);
 }
 
 FrameSink::FrameSink(const Model& model, FrameWriter& writer, double fps, const std::string& channel)
@@ -118,11 +154,22 @@ void FrameSink::sample(double t, const VecX& q, const VecX& v, const VecX&) {
 }
 
 std::string write_video(const fs::path& dir, double fps) {
-  if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) return "video skipped: ffmpeg is not on the PATH";
-  const std::string cmd = "ffmpeg -loglevel error -y -framerate " + std::to_string(fps) + " -i '" +
-                          (dir / "frames" / "frame_%06d.png").string() + "' -pix_fmt yuv420p -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '" +
-                          (dir / "video.mp4").string() + "'";
-  return std::system(cmd.c_str()) == 0 ? "video: " + (dir / "video.mp4").string() : "video failed: ffmpeg returned an error";
+  // posix_spawnp with an argument vector: no shell sees the paths, whatever characters they hold.
+  const std::vector<std::string> args = {"ffmpeg", "-loglevel", "error", "-y", "-framerate", std::to_string(fps),
+                                         "-i", (dir / "frames" / "frame_%06d.png").string(), "-pix_fmt", "yuv420p",
+                                         "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", (dir / "video.mp4").string()};
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  const int e = ::posix_spawnp(&pid, "ffmpeg", nullptr, nullptr, argv.data(), environ);
+  if (e == ENOENT) return "video skipped: ffmpeg is not on the PATH";
+  if (e != 0) return std::string("video failed: ffmpeg could not be started: ") + std::strerror(e);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) return std::string("video failed: ") + std::strerror(errno);
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? "video: " + (dir / "video.mp4").string()
+                                                       : "video failed: ffmpeg returned an error";
 }
 
 }  // namespace loopsim::cli

@@ -1,8 +1,12 @@
 // Frames: body poses rendered off-screen (OSMesa) to numbered PNG files on their own clock
 // (render.fps of simulated time), with frames/index.csv (frame, time). PNG encoding and writing run
-// on a second thread, overlapped with drawing; a new file per frame, no fsync.
+// on a second thread, overlapped with drawing; a new file per frame, no fsync. Each PNG is written
+// to a temporary name and renamed when complete, and index.csv is replaced (temp and rename) as
+// frames complete — at most every 0.2 s of wall time, and at finish() — so that a killed run
+// leaves only whole frames, each listed or about to be.
 #pragma once
 
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <filesystem>
@@ -30,7 +34,7 @@ class FrameWriter {
 
   // Draws the frame at time t from the link poses; `channel` is the overlay value (NaN: none).
   void frame(double t, const std::vector<Transform>& X_WL, double channel);
-  void finish();  // waits for the encoder; idempotent
+  void finish();  // waits for the encoder, writes index.csv; idempotent; throws OutputError
   long frames() const { return count_; }
   const std::filesystem::path& folder() const { return frames_dir_; }
 
@@ -40,8 +44,12 @@ class FrameWriter {
   std::filesystem::path frames_dir_;
   std::unique_ptr<render::Renderer> renderer_;
   int follow_link_ = -1;
-  std::ofstream index_;
   long count_ = 0;
+  // index.csv: the times of the frames, and how many of them are complete on disk.
+  std::vector<double> times_;
+  long written_ = 0, indexed_ = 0;
+  std::chrono::steady_clock::time_point index_time_{};
+  void write_index();  // under mutex_
   // Encoder thread: a bounded queue of (path, image).
   std::mutex mutex_;
   std::condition_variable cv_;

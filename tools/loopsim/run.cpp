@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,7 @@
 #include "dynamics/iso7401.hpp"
 #include "frames.hpp"
 #include "io/csv_outputs.hpp"
+#include "io/files.hpp"
 #include "io/reference_error.hpp"
 #include "render/plot.hpp"
 #include "sim/reactions.hpp"
@@ -44,6 +46,24 @@ std::string sci(double x) {
   s.precision(3);
   s << x;
   return s.str();
+}
+
+// SIGINT and SIGTERM: the first one asks the step loop to stop (checked before every step); the
+// handler then restores the default action, so a second one ends the process at once.
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+extern "C" void on_stop_signal(int signo) {
+  g_stop_signal = signo;
+  std::signal(signo, SIG_DFL);
+}
+
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;  // writes in progress complete instead of failing with EINTR
+  ::sigaction(SIGINT, &sa, nullptr);
+  ::sigaction(SIGTERM, &sa, nullptr);
 }
 
 // NaN as JSON null.
@@ -98,16 +118,43 @@ int run(const Options& o) {
     model = std::make_unique<Model>(load_model(scene->model, UrdfOptions{o.package_path, false, true}, diag));
     for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";
     sim = std::make_unique<Simulation>(*model, *scene);
+    if (scene->render.enabled) {
+      // The frames a scene implies are bounded like its steps and rows (scene.hpp, LimitSettings).
+      const double fps = render::frame_settings(scene->render, scene->file).fps;
+      const double frames = scene->duration * fps + 1;
+      if (!(frames <= scene->limits.max_frames)) {
+        std::ostringstream m;
+        m.precision(3);
+        m << "render.fps = " << fps << " over duration " << scene->duration << " s implies " << frames
+          << " frames, above limits.max_frames = " << scene->limits.max_frames << " (raise it, e.g. --set limits.max_frames="
+          << std::ceil(frames) << ", if the run really needs them)";
+        throw InputError(scene->render.where, m.str());
+      }
+    }
     state = sim->initial_state();
   } catch (const InputError& e) {
     std::cerr << e.what() << "\n";
     return kExitBadInput;
   }
   const fs::path dir = o.out.empty() ? fs::path("out") / scene->name : fs::path(o.out);
+  // One run per folder: a second run on it would interleave its files with ours.
+  FolderLock lock;
+  try {
+    if (!lock.lock(dir.string())) {
+      std::cerr << SourceLocation{dir.string(), 0}.prefix()
+                << ": error: the output folder is in use by another loopsim run (it holds " << (dir / ".loopsim.lock").string()
+                << "); wait for it to end or choose another --out\n";
+      return kExitBadInput;
+    }
+  } catch (const OutputError& e) {
+    std::cerr << SourceLocation{dir.string(), 0}.prefix() << ": error: " << SourceLocation::one_line(e.what()) << "\n";
+    return kExitFailed;
+  }
+  install_stop_handlers();
+  sim->set_stop_flag(&g_stop_signal);
   std::vector<std::unique_ptr<OutputSink>> sinks;
   VehicleChannels* channels = nullptr;
   try {
-    fs::create_directories(dir);
     write_scene_copy(o.scene, *scene, (dir / "scene.yaml").string());
     const OutputSettings& out = scene->outputs;
     if (out.all_bodies || !out.bodies.empty()) sinks.push_back(std::make_unique<BodiesCsv>(*model, out, (dir / "bodies.csv").string()));
@@ -124,7 +171,7 @@ int run(const Options& o) {
     std::cerr << e.what() << "\n";
     return kExitBadInput;
   } catch (const std::exception& e) {
-    std::cerr << "loopsim: error: " << e.what() << "\n";
+    std::cerr << SourceLocation{o.scene, 0}.prefix() << ": error: " << SourceLocation::one_line(e.what()) << "\n";
     return kExitFailed;
   }
   // Rendering is an effect: without render.enabled no GL context is created at all.
@@ -138,7 +185,7 @@ int run(const Options& o) {
       std::cerr << e.what() << "\n";
       return kExitBadInput;
     } catch (const std::exception& e) {
-      std::cerr << "loopsim: error: " << e.what() << "\n";
+      std::cerr << SourceLocation{o.scene, 0}.prefix() << ": error: " << SourceLocation::one_line(e.what()) << "\n";
       return kExitFailed;
     }
   }
@@ -187,21 +234,41 @@ int run(const Options& o) {
   std::string frames_note;
   try {
     r = sim->run(state, raw, tty ? std::function<void(double, double)>(progress) : nullptr);
-    if (frames) {
-      frames->finish();
-      frames_note = std::to_string(frames->frames()) + " frames in " + frames->folder().string() + "/";
-      if (o.video) frames_note += "; " + write_video(dir, render::frame_settings(scene->render, scene->file).fps);
-    }
   } catch (const std::exception& e) {
     r.ok = false;
     r.failure = std::string("rendering failed: ") + e.what();
+  }
+  // Every file closed and checked: a run whose data did not reach the disk is not a success.
+  auto lost = [&](const std::string& why) {
+    if (r.ok || r.interrupted) r.failure = why;
+    r.ok = false;
+    r.output_failed = true;
+  };
+  for (auto& sink : sinks) {
+    try {
+      sink->close();
+    } catch (const std::exception& e) {
+      lost(e.what());
+    }
+  }
+  if (frames) {
+    try {
+      frames->finish();
+      frames_note = std::to_string(frames->frames()) + " frames in " + frames->folder().string() + "/";
+      if (o.video && r.ok) frames_note += "; " + write_video(dir, render::frame_settings(scene->render, scene->file).fps);
+    } catch (const std::exception& e) {
+      lost(e.what());
+    }
   }
   if (tty) std::fprintf(stderr, "\r%80s\r", "");
   const RunStats& st = r.stats;
 
   nlohmann::ordered_json j;
-  j["status"] = r.ok ? "ok" : "failed";
-  if (!r.ok) j["failure"] = r.failure;
+  const int stop_signal = g_stop_signal;
+  const char* signal_name = stop_signal == SIGINT ? "SIGINT" : stop_signal == SIGTERM ? "SIGTERM" : "a signal";
+  j["status"] = r.ok ? "ok" : r.interrupted && !r.output_failed ? "interrupted" : "failed";
+  if (r.interrupted) j["interrupted_by"] = signal_name;
+  if (!r.ok && !(r.interrupted && !r.output_failed)) j["failure"] = r.failure;
   j["scene"] = o.scene;
   j["model"] = scene->model;
   j["method"] = scene->solver.method;
@@ -271,6 +338,9 @@ int run(const Options& o) {
       vehicle_note += "  plot: " + plot.string() + "\n";
     } catch (const std::exception& e) {
       vehicle_note += std::string("  plot not written: ") + e.what() + "\n";
+      lost(std::string("the plot was not written: ") + e.what());
+      j["status"] = "failed";
+      j["failure"] = r.failure;
     }
   }
   // The scene's reference block: the largest deviation of the outputs from the published or
@@ -292,16 +362,25 @@ int run(const Options& o) {
                        std::to_string(e.rows) + " rows x " + std::to_string(e.columns) + " columns of " + e.output + ".csv) against " +
                        e.source + ".\n";
     } catch (const InputError& e) {
-      j["reference_error"] = {{"failure", e.what()}};
-      reference_failure = e.what();
-      reference_note = "  reference: not compared (" + reference_failure + ").\n";
+      // Reported at the scene's reference block, which is what has to change.
+      reference_failure = InputError(scene->reference->where, e.message() + " (" + e.where().prefix() + ")").what();
+      j["reference_error"] = {{"failure", reference_failure}};
     }
   }
-  std::ofstream(dir / "summary.json") << j.dump(2) << "\n";
+  // summary.json through a temp file and a rename: it is whole, or the previous one, never a part.
+  try {
+    write_file_atomic((dir / "summary.json").string(), j.dump(2) + "\n");
+  } catch (const OutputError& e) {
+    lost(e.what());
+  }
+  if (!reference_failure.empty() && r.ok) {
+    std::cerr << reference_failure << "\n";  // bad input: one line, nothing on stdout
+    return kExitBadInput;
+  }
 
   if (!o.quiet) {
     std::ostringstream rep;
-    rep << "loopsim run " << o.scene << ": " << (r.ok ? "finished" : "FAILED") << " at t = " << r.t_end << " s of " << T
+    rep << "loopsim run " << o.scene << ": " << (r.ok ? "finished" : r.interrupted && !r.output_failed ? "INTERRUPTED" : "FAILED") << " at t = " << r.t_end << " s of " << T
         << " s (" << scene->solver.method << ", " << scene->solver.integrator << ", tolerance " << sci(scene->solver.tolerance) << ").\n"
         << "  cost: " << sci(st.wall_time_s) << " s wall, " << sci(st.cpu_time_s) << " s CPU; " << st.steps << " steps ("
         << st.rejected_steps << " rejected), " << st.rhs_evaluations << " evaluations, " << st.factorizations
@@ -324,13 +403,19 @@ int run(const Options& o) {
     rep << "\n";
     std::cout << rep.str();
   }
-  if (!r.ok) {
-    std::cerr << o.scene << ": error: the simulation failed at " << r.failure << "\n";
+  const std::string at = SourceLocation{o.scene, 0}.prefix();
+  if (r.output_failed) {
+    std::cerr << at << ": error: outputs lost: " << SourceLocation::one_line(r.failure) << "\n";
     return kExitFailed;
   }
-  if (!reference_failure.empty()) {
-    std::cerr << reference_failure << "\n";
-    return kExitBadInput;
+  if (r.interrupted) {
+    std::cerr << at << ": error: interrupted by " << signal_name << " at t = " << r.t_end << " s of " << T
+              << " s; the rows up to there and summary.json (status \"interrupted\") are in " << dir.string() << "/\n";
+    return 128 + (stop_signal ? stop_signal : SIGINT);
+  }
+  if (!r.ok) {
+    std::cerr << at << ": error: the simulation failed at " << SourceLocation::one_line(r.failure) << "\n";
+    return kExitFailed;
   }
   return kExitOk;
 }
