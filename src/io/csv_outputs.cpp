@@ -1,6 +1,10 @@
 #include "io/csv_outputs.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cerrno>
+#include <cstdio>
 #include <cmath>
 #include <sstream>
 #include <cstring>
@@ -19,34 +23,77 @@ std::string csv_field(const std::string& text) {
   return out + "\"";
 }
 
+std::vector<std::string> csv_split(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"')
+        out.back() += '"', ++i;
+      else if (c == '"')
+        quoted = false;
+      else
+        out.back() += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
 CsvFile::CsvFile(const std::string& path) : path_(path) {
-  f_ = std::fopen(path.c_str(), "w");
-  if (!f_) failed(errno);
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) failed(errno);
 }
 
 CsvFile::~CsvFile() {
-  if (f_) std::fclose(f_);
+  if (fd_ >= 0) ::close(fd_);
 }
 
-void CsvFile::failed(int error_number) const {
+void CsvFile::failed(int error_number) {
+  if (fd_ >= 0) {
+    // Whatever part of the row reached the file goes again: the file ends with a whole row.
+    // (Best effort: a truncation that fails leaves the part, and the error below is still raised.)
+    [[maybe_unused]] const int cut = ::ftruncate(fd_, size_);
+    ::close(fd_);
+    fd_ = -1;
+  }
   throw OutputError("cannot write " + path_ + ": " + std::strerror(error_number ? error_number : EIO));
 }
 
+void CsvFile::write_line() {
+  if (fd_ < 0) throw OutputError("cannot write " + path_ + ": the file was closed after an earlier failure");
+  size_t done = 0;
+  while (done < line_.size()) {
+    const ssize_t n = ::write(fd_, line_.data() + done, line_.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) failed(n < 0 ? errno : ENOSPC);
+    done += static_cast<size_t>(n);
+  }
+  size_ += static_cast<long long>(line_.size());
+}
+
 void CsvFile::close() {
-  if (!f_) return;
-  std::FILE* f = f_;
-  f_ = nullptr;
-  errno = 0;
-  if (std::fclose(f) != 0) failed(errno);
+  if (fd_ < 0) return;
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0) throw OutputError("cannot write " + path_ + ": " + std::strerror(errno));
 }
 
 void CsvFile::header(const std::vector<std::string>& columns) {
   columns_ = columns;
-  std::string line;
-  for (size_t i = 0; i < columns.size(); ++i) line += (i ? "," : "") + csv_field(columns[i]);
-  line += '\n';
-  errno = 0;
-  if (std::fputs(line.c_str(), f_) < 0 || std::fflush(f_) != 0) failed(errno);
+  line_.clear();
+  for (size_t i = 0; i < columns.size(); ++i) {
+    if (i) line_ += ',';
+    line_ += csv_field(columns[i]);
+  }
+  line_ += '\n';
+  write_line();
 }
 
 void CsvFile::row(const std::vector<double>& values) {
@@ -59,10 +106,15 @@ void CsvFile::row(const std::vector<double>& values) {
       throw OutputError(m.str());
     }
   // 16 significant digits: a value read back differs from the computed one by at most ~1 ulp·10.
-  errno = 0;
-  for (size_t i = 0; i < values.size(); ++i)
-    if (std::fprintf(f_, i ? ",%.16g" : "%.16g", values[i]) < 0) failed(errno);
-  if (std::fputc('\n', f_) == EOF || std::fflush(f_) != 0) failed(errno);
+  // One write per row, unbuffered: the rows are on disk as the run goes.
+  line_.clear();
+  char cell[32];
+  for (size_t i = 0; i < values.size(); ++i) {
+    const int n = std::snprintf(cell, sizeof cell, i ? ",%.16g" : "%.16g", values[i]);
+    line_.append(cell, static_cast<size_t>(n));
+  }
+  line_ += '\n';
+  write_line();
 }
 
 BodiesCsv::BodiesCsv(const Model& model, const OutputSettings& out, const std::string& path) : model_(model), csv_(path) {

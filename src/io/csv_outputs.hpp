@@ -3,11 +3,11 @@
 // (world position and velocity of named link points). Each row is flushed as it is written, so a
 // run that fails leaves valid files with the rows up to the failure. Every write, flush and close
 // is checked (OutputError naming the file); a value that is not finite is never written (OutputError
-// naming the time and the column). Header fields holding a comma, a quote or a newline are quoted
+// naming the time and the column), and a row that could only be written in part is cut off again,
+// so the file ends with a whole row. Header fields holding a comma, a quote or a newline are quoted
 // as RFC 4180 says.
 #pragma once
 
-#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -29,15 +29,20 @@ class CsvFile {
   const std::string& path() const { return path_; }
 
  private:
-  std::FILE* f_ = nullptr;
+  int fd_ = -1;
   std::string path_;
   std::vector<std::string> columns_;
-  [[noreturn]] void failed(int error_number) const;
+  long long size_ = 0;  // bytes of complete rows: a failed write is cut back to here
+  std::string line_;
+  void write_line();
+  [[noreturn]] void failed(int error_number);
 };
 
 // A CSV field as RFC 4180 writes it: quoted when it holds a comma, a double quote or a line break,
 // with each double quote doubled.
 std::string csv_field(const std::string& text);
+// The fields of one CSV line as RFC 4180 reads them (quoted fields may hold commas and "" quotes).
+std::vector<std::string> csv_split(const std::string& line);
 
 
 class BodiesCsv : public OutputSink {

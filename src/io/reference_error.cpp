@@ -1,5 +1,7 @@
 #include "io/reference_error.hpp"
 
+#include "io/csv_outputs.hpp"
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -137,12 +139,9 @@ CsvTable read_csv_table(const std::string& path, const std::string& what) {
     line.clear();
   }
   if (line.empty()) throw InputError({path, n}, what + " has no header row");
-  {
-    std::stringstream h(line);
-    for (std::string c; std::getline(h, c, ',');) {
-      trim(c);
-      t.columns.push_back(c);
-    }
+  for (std::string c : csv_split(line)) {  // names with commas or quotes are quoted (RFC 4180)
+    trim(c);
+    t.columns.push_back(c);
   }
   if (t.columns.empty() || t.columns[0] != "t")
     throw InputError({path, n}, what + ": the header must start with the column 't' (it starts with " +

@@ -72,7 +72,7 @@ TEST(Check, BadInputIsOneLineExitTwoAndNoOutput) {
 TEST(Check, MissingFileAndStrictMode) {
   const CliRun missing = run_cli("check /nonexistent/model.urdf");
   EXPECT_EQ(missing.status, 2);
-  EXPECT_EQ(missing.err, "/nonexistent/model.urdf: error: no such file\n");
+  EXPECT_EQ(missing.err, "/nonexistent/model.urdf:0: error: no such file\n");
 
   const auto path = std::filesystem::temp_directory_path() / "loopsim_strict.urdf";
   std::ofstream(path) << "<?xml version=\"1.0\"?>\n<robot name=\"t\">\n  <link name=\"a\"><sensor/></link>\n</robot>\n";

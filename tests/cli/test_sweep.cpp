@@ -295,10 +295,14 @@ TEST(RunReference, InlineValuesGiveReferenceErrorInTheSummary) {
 TEST(RunReference, BadReferenceIsExitTwoNamingTheColumnOrTime) {
   const fs::path dir = fresh_dir("badref");
   const std::string missing = scene_with_reference(dir / "a", "{output: points, columns: [bob.w], values: [[0, 1]]}");
-  const CliRun a = run_cli("run " + missing + " --quiet --out " + (dir / "a" / "out").string());
+  // Without --quiet too: exit 2 prints nothing on stdout, and the one line names the scene's
+  // reference line (what has to change), the CSV in parentheses.
+  const CliRun a = run_cli("run " + missing + " --out " + (dir / "a" / "out").string());
   EXPECT_EQ(a.status, 2);
   EXPECT_EQ(count_lines(a.err), 1u) << a.err;
-  EXPECT_NE(a.err.find("points.csv:1: error: no column 'bob.w'"), std::string::npos) << a.err;
+  EXPECT_EQ(a.out, "");
+  EXPECT_EQ(a.err.rfind(missing + ":9: error: no column 'bob.w'", 0), 0u) << a.err;
+  EXPECT_NE(a.err.find("points.csv:1)"), std::string::npos) << a.err;
   const auto j = nlohmann::json::parse(read(dir / "a" / "out" / "summary.json"));
   EXPECT_EQ(j["status"], "ok");  // the simulation itself succeeded
   EXPECT_TRUE(j["reference_error"].contains("failure"));
@@ -314,7 +318,8 @@ TEST(RunReference, BadReferenceIsExitTwoNamingTheColumnOrTime) {
   const std::string file = scene_with_reference(dir / "c", "{output: points, columns: [bob.z], file: ref.csv}");
   const CliRun c = run_cli("run " + file + " --quiet --out " + (dir / "c" / "out").string());
   EXPECT_EQ(c.status, 2);
-  EXPECT_NE(c.err.find("ref.csv:1: error: no column 'bob.z'"), std::string::npos) << c.err;
+  EXPECT_NE(c.err.find(":9: error: no column 'bob.z'"), std::string::npos) << c.err;
+  EXPECT_NE(c.err.find("ref.csv:1)"), std::string::npos) << c.err;
   fs::remove_all(dir);
 }
 

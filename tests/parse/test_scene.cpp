@@ -29,7 +29,7 @@ const std::string kModel = "model: m.urdf\n";
 const std::string kSolverKeys =
     "method, integrator, linear, tolerance, step, max_step, projection_tolerance, max_projection_iterations, "
     "projection_stall_factor, baumgarte_alpha, baumgarte_beta";
-const std::string kSceneKeys = "model, duration, gravity, initial, effects, loads, vehicle, tires, steering, speed_control, aero, equilibrium, reference, solver, outputs, render";
+const std::string kSceneKeys = "model, duration, gravity, initial, effects, loads, vehicle, tires, steering, speed_control, aero, equilibrium, reference, solver, outputs, render, limits";
 const std::string kEffects = "gravity, springs, dampers, joint_damping, antiroll, bumpstops, tires, steering, speed_control, aero";
 
 // ---------------------------------------------------------------------------------------------
@@ -135,9 +135,9 @@ TEST(Scene, OmittedKeysKeepTheirDefaults) {
   EXPECT_TRUE(s.outputs.points.empty());
   EXPECT_FALSE(s.render.enabled);
   EXPECT_TRUE(s.render.values.empty());
-  // Sections the file lacks are located at the file, without a line.
-  EXPECT_EQ(s.solver.where.prefix(), "t.yaml");
-  EXPECT_EQ(s.effects_where.prefix(), "t.yaml");
+  // Sections the file lacks are located at the file, line 0.
+  EXPECT_EQ(s.solver.where.prefix(), "t.yaml:0");
+  EXPECT_EQ(s.effects_where.prefix(), "t.yaml:0");
 }
 
 TEST(Scene, EmptyEffectsListIsNotOmitted) {
@@ -158,7 +158,7 @@ TEST(Scene, MissingFileHasNoLine) {
     parse_scene_file(file);
     FAIL() << "no error";
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), file + ": error: no such file");
+    EXPECT_EQ(std::string(e.what()), file + ":0: error: no such file");
     EXPECT_EQ(e.where().line, 0);
   }
 }
@@ -284,7 +284,7 @@ TEST_P(SceneError, IsOneLineAtTheOffendingKey) {
     parse(c.yaml);
     FAIL() << "no error for:\n" << c.yaml;
   } catch (const InputError& e) {
-    const std::string prefix = c.line > 0 ? "t.yaml:" + std::to_string(c.line) : "t.yaml";
+    const std::string prefix = "t.yaml:" + std::to_string(c.line);
     EXPECT_EQ(std::string(e.what()), prefix + ": error: " + c.message);
     EXPECT_EQ(e.where().line, c.line);
     EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << "one line";
@@ -330,7 +330,7 @@ TEST(SceneOverride, CreatesKnownKeysAndSections) {
   EXPECT_EQ(s.outputs.points[0].link, "crank");
   EXPECT_EQ(s.render.values.at("camera.fov"), "30");
   EXPECT_EQ(s.model, "/scenes/other.urdf") << "relative to the scene file, like the file's own value";
-  EXPECT_EQ(s.model_where.prefix(), "--set");
+  EXPECT_EQ(s.model_where.prefix(), "--set:0");
 }
 
 TEST(SceneOverride, Errors) {
@@ -349,9 +349,9 @@ TEST(SceneOverride, Errors) {
       {"outputs.points.P.xyz=[1, 2, 3]", "'outputs.points.P' needs a 'link'"},
   };
   for (const auto& [override_text, message] : cases)
-    EXPECT_EQ(error_of(yaml, {override_text}), "--set: error: " + message) << override_text;
+    EXPECT_EQ(error_of(yaml, {override_text}), "--set:0: error: " + message) << override_text;
   EXPECT_EQ(error_of(kModel + "solver: lp\n", {"solver.method=mlp"}),
-            "--set: error: cannot set 'solver.method': 'solver' is not a map");
+            "--set:0: error: cannot set 'solver.method': 'solver' is not a map");
   // A problem of the file's own keys stays at its line.
   EXPECT_EQ(error_of(kModel + "duration: 1\nduration: 2\n", {"duration=3"}),
             "t.yaml:3: error: duplicate key 'duration' (first at line 2)");

@@ -142,7 +142,7 @@ TEST(BadInputFile, MissingFileNamesTheFile) {
     parse_urdf_file("/nonexistent/robot.urdf", {}, d);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_STREQ(e.what(), "/nonexistent/robot.urdf: error: no such file");
+    EXPECT_STREQ(e.what(), "/nonexistent/robot.urdf:0: error: no such file");
   }
 }
 

@@ -64,9 +64,6 @@ int run(const Options& o) {
   MobilityReport rep;
   try {
     model = load_model(o.model, uo, diag);
-    // Every link welded to the ground: nothing moves, there is nothing to analyse or simulate.
-    if (model.nb() == 0)
-      throw InputError(model.links.empty() ? SourceLocation{model.file, 0} : model.links.front().where, "model '" + model.name + "' has no moving body: every link is welded to the ground (fixed joints only)");
     rep = analyze_mobility(model);
   } catch (const InputError& e) {
     for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";
@@ -152,6 +149,7 @@ int run(const Options& o) {
   for (const auto& [what, count] : elements)
     if (count) listed += (listed.empty() ? "" : ", ") + std::to_string(count) + " " + what;
   if (!listed.empty()) out << "Force elements: " << listed << "\n";
+  if (model.nb() == 0) out << "  no moving body: every link is welded to the ground (loopsim run refuses the model)\n";
   out << "D.O.F. (Gruebler) = " << rep.ngc << " - " << rep.ncn << " = " << rep.dof_grubler << "\n";
   out << "D.O.F. (rank of Phi_q) = " << rep.ngc << " - " << rep.rank << " = " << rep.dof_rank << "\n";
   if (!rep.closed_at_zero)

@@ -12,6 +12,8 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "io/csv_outputs.hpp"
+#include "io/files.hpp"
 #include "frames.hpp"
 #include "parse/scene_yaml.hpp"
 #include "parse/urdf.hpp"
@@ -41,8 +43,7 @@ Table read_csv(const fs::path& path) {
   Table t;
   std::string line;
   std::getline(in, line);
-  std::stringstream h(line);
-  for (std::string c; std::getline(h, c, ',');) t.columns.push_back(c);
+  t.columns = csv_split(line);  // RFC 4180: names with commas or quotes are quoted
   int n = 1;
   while (std::getline(in, line)) {
     ++n;
@@ -94,6 +95,10 @@ int run(const Options& o) {
       for (size_t c = 0; c < joints.columns.size(); ++c)
         if (joints.columns[c] == settings.overlay_channel) channel_col = static_cast<int>(c);
     }
+    FolderLock lock;  // the run that wrote DIR, or another render, may still be writing it
+    if (!lock.lock(dir.string()))
+      throw InputError({dir.string(), 0}, "the folder is in use by another loopsim run or render (it holds " +
+                                              (dir / ".loopsim.lock").string() + "); wait for it to end");
     FrameWriter writer(model, settings, dir);
     const double t_end = bodies.rows.back()[0];
     size_t k = 0;

@@ -217,11 +217,14 @@ std::vector<std::string> run_argv(const Plan& p, const RunSpec& r) {
   return a;
 }
 
+// Every argument in single quotes (a ' as '\''): the shell takes each as one word, whatever it
+// holds. jobs.txt is one command per line and the sbatch script is read line by line, so text with
+// a line break or another control character cannot be written there at all (refused, BadInput).
 std::string shell_quote(const std::string& s) {
-  bool plain = !s.empty();
-  for (char c : s)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || std::string("_./=:,+-@%").find(c) != std::string::npos)) plain = false;
-  if (plain) return s;
+  for (const char c : s)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      throw BadInput("'" + SourceLocation::one_line(s) +
+                     "' holds a line break or another control character, which a line of jobs.txt or the sbatch script cannot hold");
   std::string q = "'";
   for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return q + "'";
@@ -908,11 +911,11 @@ int report(const Plan& p, const fs::path& out_dir) {
   out << "  table: " << (out_dir / "sweep.csv").string() << "\n" << diagram << "\n";
   std::cout << out.str();
   if (!c.reference_ok) {
-    std::cerr << "loopsim sweep: error: the reference run did not succeed; no error could be measured\n";
+    std::cerr << "loopsim sweep:0: error: the reference run did not succeed; no error could be measured\n";
     return kExitFailed;
   }
   if (n_ok == 0) {
-    std::cerr << "loopsim sweep: error: every run failed\n";
+    std::cerr << "loopsim sweep:0: error: every run failed\n";
     return kExitFailed;
   }
   return kExitOk;
@@ -1023,11 +1026,13 @@ int collect(const Options& o) {
 }
 
 void write_plan_files(const Plan& p, int jobs) {
-  fs::create_directories(p.base / "runs");
-  std::ofstream(p.base / "plan.json") << plan_json(p).dump(2) << "\n";
+  // Every line first: an argument that cannot be written (a line break) stops before any file is.
   std::vector<std::string> lines;
   if (p.reference_run) lines.push_back(job_line(p, *p.reference_run));
   for (const auto& r : p.runs) lines.push_back(job_line(p, r));
+  shell_quote((p.base / "slurm-%A_%a.out").string());  // checked: the #SBATCH line holds it
+  fs::create_directories(p.base / "runs");
+  std::ofstream(p.base / "plan.json") << plan_json(p).dump(2) << "\n";
   {
     std::ofstream f(p.base / "jobs.txt");
     for (const auto& l : lines) f << l << "\n";
@@ -1035,7 +1040,7 @@ void write_plan_files(const Plan& p, int jobs) {
   const std::string jobs_txt = shell_quote((p.base / "jobs.txt").string());
   std::ofstream s(p.base / "sweep.sbatch");
   s << "#!/bin/bash\n"
-    << "# Slurm job array of the loopsim sweep of " << p.scene << ": array task i runs line i of jobs.txt.\n";
+    << "# Slurm job array of the loopsim sweep of " << shell_quote(p.scene) << ": array task i runs line i of jobs.txt.\n";
   if (p.reference_run)
     s << "# Line 1 is the reference run. The other runs do not need it: only `loopsim sweep --collect` does, so it\n"
       << "# must have finished before the collect step, not before the other tasks. After the array, e.g.:\n";
@@ -1129,7 +1134,7 @@ std::function<int()> add_sweep(CLI::App& app) {
       return sweep(*opts);
     } catch (const BadInput& e) {
       const std::string m = e.what();
-      std::cerr << (m.find(": error: ") != std::string::npos ? m : "loopsim sweep: error: " + m) << "\n";
+      std::cerr << (m.find(": error: ") != std::string::npos ? m : "loopsim sweep:0: error: " + m) << "\n";
       return kExitBadInput;
     }
   };
