@@ -139,7 +139,7 @@ int run(const Options& o) {
     std::cerr << e.what() << "\n";
     return kExitBadInput;
   } catch (const std::exception& e) {
-    std::cerr << "loopsim: error: " << e.what() << "\n";
+    std::cerr << SourceLocation{o.dir, 0}.prefix() << ": error: " << SourceLocation::one_line(e.what()) << "\n";
     return kExitFailed;
   }
   return kExitOk;

@@ -263,7 +263,7 @@ Plan make_plan(const Options& o) {
   std::error_code ec;
   p.exe = fs::read_symlink("/proc/self/exe", ec);
   if (ec) throw std::runtime_error("cannot find this executable through /proc/self/exe: " + ec.message());
-  if (!fs::exists(o.scene)) throw BadInput(o.scene + ": error: no such scene file");
+  if (!fs::exists(o.scene)) throw BadInput(SourceLocation{o.scene, 0}.prefix() + ": error: no such scene file");
   p.scene = fs::absolute(o.scene).lexically_normal().string();
   p.sets = o.sets;
   const Scene base = parse_with(o, {}, "");  // the scene and the fixed --set values
@@ -381,7 +381,7 @@ Plan make_plan(const Options& o) {
   } else {
     p.reference_output = first_csv_output(base);
     if (p.reference_output.empty())
-      throw BadInput(o.scene + ": error: the scene writes no CSV output to compare (add outputs.points/joints/bodies or a reference block)");
+      throw BadInput(SourceLocation{o.scene, 0}.prefix() + ": error: the scene writes no CSV output to compare (add outputs.points/joints/bodies or a reference block)");
     double tightest = base.solver.tolerance;
     if (tol) tightest = tol_sorted.back();
     const double t = std::max(1e-13, std::min(1e-12, tightest / 1000.0));
