@@ -239,10 +239,20 @@ int run(const Options& o) {
     r.failure = std::string("rendering failed: ") + e.what();
   }
   // Every file closed and checked: a run whose data did not reach the disk is not a success.
+  // Outputs lost after the step loop (a close, the frames, the plot, summary.json); r.output_failed
+  // says the loop itself stopped at a write.
+  std::string output_failure;
   auto lost = [&](const std::string& why) {
-    if (r.ok || r.interrupted) r.failure = why;
-    r.ok = false;
-    r.output_failed = true;
+    if (output_failure.empty()) output_failure = why;
+  };
+  auto outputs_lost = [&] { return r.output_failed || !output_failure.empty(); };
+  auto set_status = [&](nlohmann::ordered_json& js) {
+    const bool interrupted = r.interrupted && !outputs_lost();
+    js["status"] = r.ok && !outputs_lost() ? "ok" : interrupted ? "interrupted" : "failed";
+    if (js["status"] == "failed")
+      js["failure"] = output_failure.empty() ? r.failure
+                      : r.ok || r.interrupted ? output_failure
+                                              : r.failure + "; " + output_failure;
   };
   for (auto& sink : sinks) {
     try {
@@ -266,9 +276,8 @@ int run(const Options& o) {
   nlohmann::ordered_json j;
   const int stop_signal = g_stop_signal;
   const char* signal_name = stop_signal == SIGINT ? "SIGINT" : stop_signal == SIGTERM ? "SIGTERM" : "a signal";
-  j["status"] = r.ok ? "ok" : r.interrupted && !r.output_failed ? "interrupted" : "failed";
+  set_status(j);
   if (r.interrupted) j["interrupted_by"] = signal_name;
-  if (!r.ok && !(r.interrupted && !r.output_failed)) j["failure"] = r.failure;
   j["scene"] = o.scene;
   j["model"] = scene->model;
   j["method"] = scene->solver.method;
@@ -339,14 +348,12 @@ int run(const Options& o) {
     } catch (const std::exception& e) {
       vehicle_note += std::string("  plot not written: ") + e.what() + "\n";
       lost(std::string("the plot was not written: ") + e.what());
-      j["status"] = "failed";
-      j["failure"] = r.failure;
     }
   }
   // The scene's reference block: the largest deviation of the outputs from the published or
   // closed-form values (the CSV rows are flushed as written, so they are complete here).
   std::string reference_note, reference_failure;
-  if (scene->reference && r.ok) {
+  if (scene->reference && r.ok && !outputs_lost()) {
     try {
       const ReferenceError e = compare_with_reference(*scene->reference, dir.string());
       auto& re = j["reference_error"] = nlohmann::ordered_json::object();
@@ -368,19 +375,20 @@ int run(const Options& o) {
     }
   }
   // summary.json through a temp file and a rename: it is whole, or the previous one, never a part.
+  set_status(j);
   try {
     write_file_atomic((dir / "summary.json").string(), j.dump(2) + "\n");
   } catch (const OutputError& e) {
     lost(e.what());
   }
-  if (!reference_failure.empty() && r.ok) {
+  if (!reference_failure.empty() && r.ok && !outputs_lost()) {
     std::cerr << reference_failure << "\n";  // bad input: one line, nothing on stdout
     return kExitBadInput;
   }
 
   if (!o.quiet) {
     std::ostringstream rep;
-    rep << "loopsim run " << o.scene << ": " << (r.ok ? "finished" : r.interrupted && !r.output_failed ? "INTERRUPTED" : "FAILED") << " at t = " << r.t_end << " s of " << T
+    rep << "loopsim run " << o.scene << ": " << (r.ok && !outputs_lost() ? "finished" : r.interrupted && !outputs_lost() ? "INTERRUPTED" : "FAILED") << " at t = " << r.t_end << " s of " << T
         << " s (" << scene->solver.method << ", " << scene->solver.integrator << ", tolerance " << sci(scene->solver.tolerance) << ").\n"
         << "  cost: " << sci(st.wall_time_s) << " s wall, " << sci(st.cpu_time_s) << " s CPU; " << st.steps << " steps ("
         << st.rejected_steps << " rejected), " << st.rhs_evaluations << " evaluations, " << st.factorizations
@@ -404,8 +412,8 @@ int run(const Options& o) {
     std::cout << rep.str();
   }
   const std::string at = SourceLocation{o.scene, 0}.prefix();
-  if (r.output_failed) {
-    std::cerr << at << ": error: outputs lost: " << SourceLocation::one_line(r.failure) << "\n";
+  if (outputs_lost()) {
+    std::cerr << at << ": error: outputs lost: " << SourceLocation::one_line(r.output_failed ? r.failure : output_failure) << "\n";
     return kExitFailed;
   }
   if (r.interrupted) {
