@@ -558,6 +558,8 @@ TEST(Faults, SigkillLeavesWholeRowsWholeFramesAndAnIndexOfThem) {
     ::kill(c.pid, SIGKILL);
     EXPECT_EQ(wait_for(c), 128 + SIGKILL);
     expect_whole_csv(out / "bodies.csv");
+    // summary.json is written at the end; until then it says the run has not finished.
+    EXPECT_EQ(nlohmann::json::parse(read(out / "summary.json"))["status"], "running");
     std::ifstream index(out / "frames" / "index.csv");
     std::string line;
     ASSERT_TRUE(std::getline(index, line));
@@ -575,6 +577,24 @@ TEST(Faults, SigkillLeavesWholeRowsWholeFramesAndAnIndexOfThem) {
         EXPECT_TRUE(whole_png(e.path())) << e.path();
       }
   }
+  fs::remove_all(dir);
+}
+
+TEST(Faults, ARunKilledInAFolderOfAnEarlierRunLeavesNoStaleSummaryOrCsv) {
+  // One run's summary with another run's CSVs made a mixed folder.
+  const fs::path dir = test::fresh_dir("stale");
+  const fs::path out = dir / "out";
+  const std::string four_bar = test::models("examples/four_bar.yaml");
+  ASSERT_EQ(run_cli("run " + four_bar + " --quiet --out " + out.string() + " --set duration=0.1").status, 0);
+  ASSERT_TRUE(fs::exists(out / "points.csv"));
+  const Child c = start({"run", four_bar, "--out", out.string(), "--quiet", "--set", "duration=10000", "--set", "outputs.points={}"},
+                        dir / "logs");
+  ASSERT_TRUE(wait_for_lines(out / "joints.csv", 20));
+  ::kill(c.pid, SIGKILL);
+  EXPECT_EQ(wait_for(c), 128 + SIGKILL);
+  EXPECT_EQ(nlohmann::json::parse(read(out / "summary.json"))["status"], "running");
+  EXPECT_FALSE(fs::exists(out / "points.csv")) << "the earlier run's points.csv is not this run's";
+  expect_whole_csv(out / "joints.csv");
   fs::remove_all(dir);
 }
 

@@ -150,6 +150,26 @@ int run(const Options& o) {
     std::cerr << SourceLocation{dir.string(), 0}.prefix() << ": error: " << SourceLocation::one_line(e.what()) << "\n";
     return kExitFailed;
   }
+  // The folder may hold an earlier run's results: its summary would describe the CSVs about to be
+  // rewritten. summary.json says "running" until this run replaces it at the end (so a run killed
+  // with SIGKILL is not taken for a finished one), and CSVs this run does not write are removed.
+  try {
+    nlohmann::ordered_json running;
+    running["status"] = "running";
+    running["scene"] = o.scene;
+    running["pid"] = static_cast<long>(::getpid());
+    write_file_atomic((dir / "summary.json").string(), running.dump(2) + "\n");
+    const OutputSettings& out = scene->outputs;
+    const std::vector<std::pair<const char*, bool>> csvs = {
+        {"bodies.csv", out.all_bodies || !out.bodies.empty()}, {"joints.csv", out.all_joints || !out.joints.empty()},
+        {"points.csv", !out.points.empty()}, {"reactions.csv", out.all_reactions || !out.reactions.empty()},
+        {"channels.csv", out.channels}};
+    for (const auto& [name, written] : csvs)
+      if (!written) fs::remove(dir / name);
+  } catch (const std::exception& e) {
+    std::cerr << SourceLocation{(dir / "summary.json").string(), 0}.prefix() << ": error: " << SourceLocation::one_line(e.what()) << "\n";
+    return kExitFailed;
+  }
   install_stop_handlers();
   sim->set_stop_flag(&g_stop_signal);
   std::vector<std::unique_ptr<OutputSink>> sinks;
