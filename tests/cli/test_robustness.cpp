@@ -220,6 +220,12 @@ TEST(Hostile, ValuesThatCanNeverFinishAreRefusedUpFrontNamingTheLimit) {
   const CliRun ok = run_cli("run " + pendulum + out + " --quiet --set duration=1 --set outputs.every=1e-3 --set limits.max_rows=1001");
   EXPECT_EQ(ok.status, 0) << ok.err;
   EXPECT_EQ(count_lines(read(dir / "out" / "joints.csv")), 1002u);
+  // Re-rendering the run's folder is bounded the same way.
+  const CliRun render = run_cli("render " + (dir / "out").string() + " --fps 1e9");
+  EXPECT_EQ(render.status, 2);
+  EXPECT_EQ(render.out, "");
+  expect_one_error_line(render, "--set:0: error: ", "above limits.max_frames");
+  EXPECT_FALSE(fs::exists(dir / "out" / "frames"));
   fs::remove_all(dir);
 }
 

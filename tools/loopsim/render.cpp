@@ -95,6 +95,11 @@ int run(const Options& o) {
       for (size_t c = 0; c < joints.columns.size(); ++c)
         if (joints.columns[c] == settings.overlay_channel) channel_col = static_cast<int>(c);
     }
+    const double frames = bodies.rows.back()[0] * settings.fps + 1;  // bounded as in loopsim run
+    if (!(frames <= scene.limits.max_frames))
+      throw InputError(scene.render.where, "render.fps = " + std::to_string(settings.fps) + " over " + std::to_string(bodies.rows.back()[0]) +
+                                               " s implies " + std::to_string(frames) + " frames, above limits.max_frames = " +
+                                               std::to_string(scene.limits.max_frames));
     FolderLock lock;  // the run that wrote DIR, or another render, may still be writing it
     if (!lock.lock(dir.string()))
       throw InputError({dir.string(), 0}, "the folder is in use by another loopsim run or render (it holds " +
