@@ -604,8 +604,12 @@ void read_row(Row& row) {
     return;
   }
   const json& j = *s;
-  row.status = j.value("status", std::string("failed")) == "ok" ? "ok" : "failed";
-  if (row.status == "failed") row.message = j.value("failure", std::string("the run failed"));
+  const std::string status = j.value("status", std::string("failed"));
+  row.status = status == "ok" ? "ok" : "failed";
+  if (status == "running" || status == "interrupted")  // killed, or stopped by a signal
+    row.message = "not finished (summary.json says " + status + ")";
+  else if (row.status == "failed")
+    row.message = j.value("failure", std::string("the run failed"));
   row.wall = number_at(j, "wall_time_s");
   row.cpu = number_at(j, "cpu_time_s");
   row.steps = integer_at(j, "steps");
