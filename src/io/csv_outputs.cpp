@@ -1,6 +1,12 @@
 #include "io/csv_outputs.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cerrno>
+#include <cstdio>
+#include <cmath>
+#include <sstream>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -10,26 +16,105 @@
 
 namespace loopsim {
 
+std::string csv_field(const std::string& text) {
+  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
+  std::string out = "\"";
+  for (const char c : text) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+std::vector<std::string> csv_split(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"')
+        out.back() += '"', ++i;
+      else if (c == '"')
+        quoted = false;
+      else
+        out.back() += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
 CsvFile::CsvFile(const std::string& path) : path_(path) {
-  f_ = std::fopen(path.c_str(), "w");
-  if (!f_) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) failed(errno);
 }
 
 CsvFile::~CsvFile() {
-  if (f_) std::fclose(f_);
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void CsvFile::failed(int error_number) {
+  if (fd_ >= 0) {
+    // Whatever part of the row reached the file goes again: the file ends with a whole row.
+    // (Best effort: a truncation that fails leaves the part, and the error below is still raised.)
+    [[maybe_unused]] const int cut = ::ftruncate(fd_, size_);
+    ::close(fd_);
+    fd_ = -1;
+  }
+  throw OutputError("cannot write " + path_ + ": " + std::strerror(error_number ? error_number : EIO));
+}
+
+void CsvFile::write_line() {
+  if (fd_ < 0) throw OutputError("cannot write " + path_ + ": the file was closed after an earlier failure");
+  size_t done = 0;
+  while (done < line_.size()) {
+    const ssize_t n = ::write(fd_, line_.data() + done, line_.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) failed(n < 0 ? errno : ENOSPC);
+    done += static_cast<size_t>(n);
+  }
+  size_ += static_cast<long long>(line_.size());
+}
+
+void CsvFile::close() {
+  if (fd_ < 0) return;
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0) throw OutputError("cannot write " + path_ + ": " + std::strerror(errno));
 }
 
 void CsvFile::header(const std::vector<std::string>& columns) {
-  for (size_t i = 0; i < columns.size(); ++i) std::fprintf(f_, i ? ",%s" : "%s", columns[i].c_str());
-  std::fputc('\n', f_);
-  std::fflush(f_);
+  columns_ = columns;
+  line_.clear();
+  for (size_t i = 0; i < columns.size(); ++i) {
+    if (i) line_ += ',';
+    line_ += csv_field(columns[i]);
+  }
+  line_ += '\n';
+  write_line();
 }
 
 void CsvFile::row(const std::vector<double>& values) {
+  for (size_t i = 0; i < values.size(); ++i)
+    if (!std::isfinite(values[i])) {
+      std::ostringstream m;
+      m.precision(6);
+      m << "t = " << values[0] << " s: " << (i < columns_.size() ? columns_[i] : "column " + std::to_string(i)) << " is not finite ("
+        << values[i] << "); it was not written to " << path_;
+      throw OutputError(m.str());
+    }
   // 16 significant digits: a value read back differs from the computed one by at most ~1 ulp·10.
-  for (size_t i = 0; i < values.size(); ++i) std::fprintf(f_, i ? ",%.16g" : "%.16g", values[i]);
-  std::fputc('\n', f_);
-  std::fflush(f_);
+  // One write per row, unbuffered: the rows are on disk as the run goes.
+  line_.clear();
+  char cell[32];
+  for (size_t i = 0; i < values.size(); ++i) {
+    const int n = std::snprintf(cell, sizeof cell, i ? ",%.16g" : "%.16g", values[i]);
+    line_.append(cell, static_cast<size_t>(n));
+  }
+  line_ += '\n';
+  write_line();
 }
 
 BodiesCsv::BodiesCsv(const Model& model, const OutputSettings& out, const std::string& path) : model_(model), csv_(path) {

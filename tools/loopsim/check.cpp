@@ -72,6 +72,15 @@ int run(const Options& o) {
   }
   for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";
   const auto types = by_type(model);
+  // Meshes named by absolute or file:// paths: allowed, but the model then reads files outside its
+  // folder and packages, which a user should see before running a model from elsewhere.
+  std::vector<std::pair<std::string, std::string>> outside;  // link, path as written
+  for (const Link& l : model.links)
+    for (const VisualSpec& v : l.visuals) {
+      const std::string& uri = v.geometry.mesh_uri;
+      if (v.geometry.kind == GeometrySpec::Kind::Mesh && (uri.rfind("file://", 0) == 0 || (!uri.empty() && uri[0] == '/')))
+        outside.emplace_back(l.name, uri);
+    }
 
   if (o.json) {
     nlohmann::ordered_json j;
@@ -109,6 +118,8 @@ int run(const Options& o) {
       const auto q = label.rfind(" row '");
       red.push_back({{"row", r}, {"joint", name}, {"equation", label.substr(q + 6, label.size() - q - 7)}});
     }
+    j["absolute_meshes"] = nlohmann::json::array();
+    for (const auto& [link, uri] : outside) j["absolute_meshes"].push_back({{"link", link}, {"path", uri}});
     j["warnings"] = nlohmann::json::array();
     for (const auto& w : diag.warnings) j["warnings"].push_back(w.str());
     std::cout << j.dump(2) << "\n";
@@ -138,6 +149,7 @@ int run(const Options& o) {
   for (const auto& [what, count] : elements)
     if (count) listed += (listed.empty() ? "" : ", ") + std::to_string(count) + " " + what;
   if (!listed.empty()) out << "Force elements: " << listed << "\n";
+  if (model.nb() == 0) out << "  no moving body: every link is welded to the ground (loopsim run refuses the model)\n";
   out << "D.O.F. (Gruebler) = " << rep.ngc << " - " << rep.ncn << " = " << rep.dof_grubler << "\n";
   out << "D.O.F. (rank of Phi_q) = " << rep.ngc << " - " << rep.rank << " = " << rep.dof_rank << "\n";
   if (!rep.closed_at_zero)
@@ -151,6 +163,10 @@ int run(const Options& o) {
   } else {
     out << "Redundant rows (" << rep.redundant_rows.size() << ", dependent on the rows before them):\n";
     for (int r : rep.redundant_rows) out << "  " << model.row_labels[r] << "\n";
+  }
+  if (!outside.empty()) {
+    out << "Meshes by absolute path (read from outside the model's folder and packages):\n";
+    for (const auto& [link, uri] : outside) out << "  link '" << link << "': " << uri << "\n";
   }
   std::cout << out.str();
   return kExitOk;

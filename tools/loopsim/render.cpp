@@ -12,6 +12,8 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "io/csv_outputs.hpp"
+#include "io/files.hpp"
 #include "frames.hpp"
 #include "parse/scene_yaml.hpp"
 #include "parse/urdf.hpp"
@@ -41,8 +43,7 @@ Table read_csv(const fs::path& path) {
   Table t;
   std::string line;
   std::getline(in, line);
-  std::stringstream h(line);
-  for (std::string c; std::getline(h, c, ',');) t.columns.push_back(c);
+  t.columns = csv_split(line);  // RFC 4180: names with commas or quotes are quoted
   int n = 1;
   while (std::getline(in, line)) {
     ++n;
@@ -94,6 +95,15 @@ int run(const Options& o) {
       for (size_t c = 0; c < joints.columns.size(); ++c)
         if (joints.columns[c] == settings.overlay_channel) channel_col = static_cast<int>(c);
     }
+    const double frames = bodies.rows.back()[0] * settings.fps + 1;  // bounded as in loopsim run
+    if (!(frames <= scene.limits.max_frames))
+      throw InputError(scene.render.where, "render.fps = " + std::to_string(settings.fps) + " over " + std::to_string(bodies.rows.back()[0]) +
+                                               " s implies " + std::to_string(frames) + " frames, above limits.max_frames = " +
+                                               std::to_string(scene.limits.max_frames));
+    FolderLock lock;  // the run that wrote DIR, or another render, may still be writing it
+    if (!lock.lock(dir.string()))
+      throw InputError({dir.string(), 0}, "the folder is in use by another loopsim run or render (it holds " +
+                                              (dir / ".loopsim.lock").string() + "); wait for it to end");
     FrameWriter writer(model, settings, dir);
     const double t_end = bodies.rows.back()[0];
     size_t k = 0;
@@ -134,7 +144,7 @@ int run(const Options& o) {
     std::cerr << e.what() << "\n";
     return kExitBadInput;
   } catch (const std::exception& e) {
-    std::cerr << "loopsim: error: " << e.what() << "\n";
+    std::cerr << SourceLocation{o.dir, 0}.prefix() << ": error: " << SourceLocation::one_line(e.what()) << "\n";
     return kExitFailed;
   }
   return kExitOk;
