@@ -604,6 +604,21 @@ TEST(Faults, ARunKilledInAFolderOfAnEarlierRunLeavesNoStaleSummaryOrCsv) {
   fs::remove_all(dir);
 }
 
+TEST(Files, TextChecksAndCsvQuotingFollowTheirStandards) {
+  // UTF-8 (RFC 3629): overlong forms, surrogates, code points above U+10FFFF and cut sequences are
+  // invalid; 2-, 3- and 4-byte sequences are fine.
+  EXPECT_EQ(text_problem("\xc3\xa4\xe2\x82\xac\xf0\x9f\x98\x80"), "");
+  for (const char* bad : {"\xc1\xbf", "\xe0\x80\xaf", "\xed\xa0\x80", "\xf4\x90\x80\x80", "\xe2\x82", "\x80", "a\x7f"})
+    EXPECT_NE(text_problem(bad), "") << bad;
+  EXPECT_NE(text_problem(std::string("a\0b", 3)).find("\\x00"), std::string::npos);
+  // RFC 4180: only fields with a comma, a quote or a line break are quoted; quotes are doubled.
+  EXPECT_EQ(csv_field("arm.x"), "arm.x");
+  EXPECT_EQ(csv_field("a,b"), "\"a,b\"");
+  EXPECT_EQ(csv_field("say \"hi\""), "\"say \"\"hi\"\"\"");
+  for (const std::string f : {"plain", "a,b", "q\"q", ",\"\","})
+    EXPECT_EQ(csv_split("t," + csv_field(f)), (std::vector<std::string>{"t", f})) << f;
+}
+
 TEST(Files, AtomicWriteReplacesWholeAndLocksExclude) {
   const fs::path dir = test::fresh_dir("atomic");
   fs::create_directories(dir);
