@@ -224,7 +224,7 @@ TEST(Hostile, ValuesThatCanNeverFinishAreRefusedUpFrontNamingTheLimit) {
   const CliRun render = run_cli("render " + (dir / "out").string() + " --fps 1e9");
   EXPECT_EQ(render.status, 2);
   EXPECT_EQ(render.out, "");
-  expect_one_error_line(render, "--set:0: error: ", "above limits.max_frames");
+  expect_one_error_line(render, "--fps:0: error: ", "above limits.max_frames");
   EXPECT_FALSE(fs::exists(dir / "out" / "frames"));
   fs::remove_all(dir);
 }

@@ -97,7 +97,7 @@ int run(const Options& o) {
     }
     const double frames = bodies.rows.back()[0] * settings.fps + 1;  // bounded as in loopsim run
     if (!(frames <= scene.limits.max_frames))
-      throw InputError(scene.render.where, "render.fps = " + std::to_string(settings.fps) + " over " + std::to_string(bodies.rows.back()[0]) +
+      throw InputError(o.fps > 0 ? SourceLocation{"--fps", 0} : scene.render.where, "render.fps = " + std::to_string(settings.fps) + " over " + std::to_string(bodies.rows.back()[0]) +
                                                " s implies " + std::to_string(frames) + " frames, above limits.max_frames = " +
                                                std::to_string(scene.limits.max_frames));
     FolderLock lock;  // the run that wrote DIR, or another render, may still be writing it
