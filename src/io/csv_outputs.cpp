@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <charconv>
 #include <cstdio>
 #include <cmath>
 #include <sstream>
@@ -105,15 +106,18 @@ void CsvFile::row(const std::vector<double>& values) {
         << values[i] << "); it was not written to " << path_;
       throw OutputError(m.str());
     }
-  // 16 significant digits: a value read back differs from the computed one by at most ~1 ulp·10.
+  // The shortest digits that read back as the same double (std::to_chars: round-trip exact, and
+  // about 5× faster than printf's %.16g, which was 12 % of a J-turn run with its outputs).
   // One write per row, unbuffered: the rows are on disk as the run goes.
-  line_.clear();
-  char cell[32];
+  line_.resize(values.size() * 25 + 1);
+  char* at = line_.data();
+  char* const end = line_.data() + line_.size();
   for (size_t i = 0; i < values.size(); ++i) {
-    const int n = std::snprintf(cell, sizeof cell, i ? ",%.16g" : "%.16g", values[i]);
-    line_.append(cell, static_cast<size_t>(n));
+    if (i) *at++ = ',';
+    at = std::to_chars(at, end, values[i]).ptr;  // ≤ 24 characters for any finite double
   }
-  line_ += '\n';
+  *at++ = '\n';
+  line_.resize(static_cast<size_t>(at - line_.data()));
   write_line();
 }
 

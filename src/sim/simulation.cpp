@@ -43,6 +43,13 @@ VecX hermite(double t, double t0, const VecX& y0, const VecX& f0, double t1, con
   return h00 * y0 + h10 * h * f0 + h01 * y1 + h11 * h * f1;
 }
 
+// Its time derivative.
+VecX hermite_rate(double t, double t0, const VecX& y0, const VecX& f0, double t1, const VecX& y1, const VecX& f1) {
+  const double h = t1 - t0, s = (t - t0) / h;
+  const double d00 = 6 * s * (s - 1), d10 = (3 * s - 1) * (s - 1), d01 = -d00, d11 = s * (3 * s - 2);
+  return (d00 / h) * y0 + d10 * f0 + (d01 / h) * y1 + d11 * f1;
+}
+
 }  // namespace
 
 Simulation::Simulation(const Model& model, const Scene& scene)
@@ -245,12 +252,16 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
   std::vector<Clock> clocks;
   for (OutputSink* s : sinks) clocks.push_back({s, s->period() > 0 ? s->period() : scene_.outputs.every, 0});
   VecX qe, ve, ze;
-  auto emit = [&](Clock& c, double tt, const VecX& yy) {
+  // yydot: ẏ at the sample (for sinks that use the accelerations).
+  auto emit = [&](Clock& c, double tt, const VecX& yy, const VecX& yydot) {
     qe = yy.head(nq);
     normalize_quaternions(qe, model_.nb());
     ve = yy.segment(nq, nv);
     ze = yy.tail(nz);
-    c.sink->sample(tt, qe, ve, ze);
+    if (c.sink->uses_accelerations())
+      c.sink->sample_with_accelerations(tt, qe, ve, ze, yydot.segment(nq, nv));
+    else
+      c.sink->sample(tt, qe, ve, ze);
   };
   auto worst = [&](const ProjectionResult& p) { return p.worst_row >= 0 ? model_.row_labels[p.worst_row] : std::string("row"); };
   bool previous_singular = false;
@@ -262,7 +273,7 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
   try {
     integrator->accepted(sys, t, y);
     for (Clock& c : clocks) {
-      emit(c, 0.0, y);
+      emit(c, 0.0, y, integrator->derivative());
       c.next = 1;
     }
     double last_progress = 0.0;
@@ -355,9 +366,13 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
       // Samples whose times fall in (t0, t], on each sink's clock.
       for (Clock& c : clocks)
         for (double tr = c.next * c.period; tr <= t * (1 + 1e-12) && tr <= T * (1 + 1e-12); tr = ++c.next * c.period)
-          emit(c, std::min(tr, T),
-               at_break && tr < t * (1 - 1e-12) ? hermite(tr, t0, y0, f0, t, y_raw, f_raw)
-                                                : hermite(std::min(tr, t), t0, y0, f0, t, y, integrator->derivative()));
+          if (at_break && tr < t * (1 - 1e-12))
+            emit(c, std::min(tr, T), hermite(tr, t0, y0, f0, t, y_raw, f_raw),
+                 c.sink->uses_accelerations() ? hermite_rate(tr, t0, y0, f0, t, y_raw, f_raw) : f_raw);
+          else
+            emit(c, std::min(tr, T), hermite(std::min(tr, t), t0, y0, f0, t, y, integrator->derivative()),
+                 c.sink->uses_accelerations() ? hermite_rate(std::min(tr, t), t0, y0, f0, t, y, integrator->derivative())
+                                              : integrator->derivative());
       if (progress) {
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
         if (wall - last_progress > 0.2) {
@@ -368,7 +383,7 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
     }
     // The last sample at T when a clock does not divide the duration.
     for (Clock& c : clocks)
-      if (res.ok && std::abs((c.next - 1) * c.period - T) > 1e-9 * T) emit(c, T, y);
+      if (res.ok && std::abs((c.next - 1) * c.period - T) > 1e-9 * T) emit(c, T, y, integrator->derivative());
   } catch (const OutputError& e) {
     // A file that cannot be written, or a value that is not finite: the run stops, the rows
     // before stay valid.

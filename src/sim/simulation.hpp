@@ -31,6 +31,14 @@ class OutputSink {
   virtual double period() const { return 0.0; }
   // z: the effects' auxiliary states (Effects::aux_size(), often empty).
   virtual void sample(double t, const VecX& q, const VecX& v, const VecX& z) = 0;
+  // A sink that needs the accelerations v̇ at its samples says so; the run then calls
+  // sample_with_accelerations with v̇ of the same interpolant the sample's state comes from (the
+  // derivative of the step's cubic Hermite, O(h³)), instead of the sink solving Eq. 23 again at
+  // every sample.
+  virtual bool uses_accelerations() const { return false; }
+  virtual void sample_with_accelerations(double t, const VecX& q, const VecX& v, const VecX& z, const VecX& /*vdot*/) {
+    sample(t, q, v, z);
+  }
   // Closes what the sink writes, checked (OutputError); sample() throws OutputError too.
   virtual void close() {}
 };

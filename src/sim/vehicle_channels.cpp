@@ -58,8 +58,11 @@ VehicleChannels::VehicleChannels(Simulation& sim, const std::string& csv_path)
   csv_->header(columns());
 }
 
-std::vector<double> VehicleChannels::evaluate(double t, const VecX& q, const VecX& v, const VecX& z) {
-  dynamics_.accelerations(t, q, v, z, vdot_, lambda_);
+std::vector<double> VehicleChannels::evaluate(double t, const VecX& q, const VecX& v, const VecX& z, const VecX* vdot) {
+  if (vdot)
+    vdot_ = *vdot;
+  else
+    dynamics_.accelerations(t, q, v, z, vdot_, lambda_);
   const int b = chassis_.body;
   const Mat3 R = body_pose(q, b).R * chassis_.X_BC.R;
   const Vec3 xh = chassis_heading(chassis_, q);
@@ -89,6 +92,11 @@ std::vector<double> VehicleChannels::evaluate(double t, const VecX& q, const Vec
 
 void VehicleChannels::sample(double t, const VecX& q, const VecX& v, const VecX& z) {
   rows_.push_back(evaluate(t, q, v, z));
+  csv_->row(rows_.back());
+}
+
+void VehicleChannels::sample_with_accelerations(double t, const VecX& q, const VecX& v, const VecX& z, const VecX& vdot) {
+  rows_.push_back(evaluate(t, q, v, z, &vdot));
   csv_->row(rows_.back());
 }
 

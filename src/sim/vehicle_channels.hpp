@@ -29,13 +29,17 @@ class VehicleChannels : public OutputSink {
   // lacks tyres fl, fr, rl and rr, or the tires effect is not named.
   VehicleChannels(Simulation& sim, const std::string& csv_path);
   void sample(double t, const VecX& q, const VecX& v, const VecX& z) override;
+  // In a run: the chassis acceleration from the run's interpolant, no Eq. 23 solve per sample.
+  bool uses_accelerations() const override { return true; }
+  void sample_with_accelerations(double t, const VecX& q, const VecX& v, const VecX& z, const VecX& vdot) override;
   void close() override {
     if (csv_) csv_->close();
   }
 
   static const std::vector<std::string>& columns();
-  // One row at (t, q, v, z), in columns() order.
-  std::vector<double> evaluate(double t, const VecX& q, const VecX& v, const VecX& z);
+  // One row at (t, q, v, z), in columns() order; the accelerations from Eq. 23 at that state
+  // unless given.
+  std::vector<double> evaluate(double t, const VecX& q, const VecX& v, const VecX& z, const VecX* vdot = nullptr);
   // A column of every sample so far.
   std::vector<double> column(const std::string& name) const;
 
