@@ -12,4 +12,4 @@ add_library(loopsim_render
 )
 add_library(loopsim::render ALIAS loopsim_render)
 target_include_directories(loopsim_render PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(loopsim_render PUBLIC loopsim::core PRIVATE PkgConfig::OSMESA assimp::assimp PNG::PNG)
+target_link_libraries(loopsim_render PUBLIC loopsim::core PRIVATE PkgConfig::OSMESA assimp::assimp PNG::PNG meshoptimizer::meshoptimizer)

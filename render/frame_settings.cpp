@@ -48,10 +48,10 @@ FrameSettings frame_settings(const RenderSettings& render, const std::string& sc
   Reader rd{render, render.where.file.empty() ? SourceLocation{scene_file, 0} : render.where};
   static const std::set<std::string> known{"fps", "width", "height", "camera.mode", "camera.position", "camera.target",
                                            "camera.fov", "camera.link", "camera.offset", "camera.radius", "camera.height",
-                                           "camera.period", "overlay.time", "overlay.channel", "shadows", "ground",
+                                           "camera.period", "overlay.time", "overlay.channel", "shadows", "level_of_detail", "ground",
                                            "ground_height", "samples", "compression", "up"};
   for (const auto& [key, value] : render.values) {
-    if (!known.count(key)) rd.fail(key, "is not a render setting (known: fps, width, height, camera.{mode, position, target, fov, link, offset, radius, height, period}, overlay.{time, channel}, shadows, ground, ground_height, samples, compression, up)");
+    if (!known.count(key)) rd.fail(key, "is not a render setting (known: fps, width, height, camera.{mode, position, target, fov, link, offset, radius, height, period}, overlay.{time, channel}, shadows, level_of_detail, ground, ground_height, samples, compression, up)");
     if (key == "fps") s.fps = rd.number(key, value);
     else if (key == "width") s.options.width = static_cast<int>(rd.number(key, value));
     else if (key == "height") s.options.height = static_cast<int>(rd.number(key, value));
@@ -71,6 +71,7 @@ FrameSettings frame_settings(const RenderSettings& render, const std::string& sc
     else if (key == "overlay.time") s.overlay_time = rd.boolean(key, value);
     else if (key == "overlay.channel") s.overlay_channel = value;
     else if (key == "shadows") s.options.shadows = rd.boolean(key, value);
+    else if (key == "level_of_detail") s.options.level_of_detail = rd.boolean(key, value);
     else if (key == "ground") s.options.ground = rd.boolean(key, value);
     else if (key == "ground_height") s.options.ground_height = rd.number(key, value);
     else if (key == "samples") s.options.samples = static_cast<int>(rd.number(key, value));

@@ -11,6 +11,8 @@
 // meshes are uploaded once per renderer (parsed once per process, render/mesh_cache.hpp).
 #include "render/renderer.hpp"
 
+#include <meshoptimizer.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -139,6 +141,10 @@ void main() {}
 struct GpuMesh {
   GLuint vao = 0, vbo = 0, ibo = 0;
   GLsizei index_count = 0;
+  // A simplified version in the same index buffer after the full one (meshes only; lod_count 0
+  // when simplification did not pay): lod_error is its largest deviation, in mesh units.
+  GLsizei lod_count = 0;
+  double lod_error = 0.0;
   Vec3 center = Vec3::Zero();       // bounding box centre and half extents, mesh frame
   Vec3 half_extent = Vec3::Zero();
   bool closed = false;              // the unit primitives: back faces are culled
@@ -322,6 +328,7 @@ struct Renderer::Impl {
     Mat3f normal;
     Vec3 center;
     double radius, eye_distance;
+    double scale;  // the largest of the item's scale factors (mesh units -> metres)
     std::array<float, 4> rgba;
     bool mirrored;  // negative scale determinant: the winding flips
   };
@@ -336,15 +343,21 @@ struct Renderer::Impl {
   GLuint compile(GLenum type, const std::string& source, const char* what);
   GLuint link(const std::string& vs, const std::string& fs, const char* what);
   const LitProgram& program(bool ground, bool shadows);
-  GpuMesh upload(const std::vector<float>& v, const std::vector<std::uint32_t>& idx, bool closed);
+  GpuMesh upload(const std::vector<float>& v, const std::vector<std::uint32_t>& idx, bool closed, bool simplify = false);
   void destroy(GpuMesh& m);
   void setup();
   void check_framebuffer(const char* what);
   void check_errors(const char* where);
   const GpuMesh& mesh_for(const DrawItem& item);
-  void draw_mesh(const GpuMesh& m) {
+  // The full mesh, or its simplified version when its deviation (lod_error scaled to world units)
+  // is below `invisible` world units at this item.
+  void draw_mesh(const GpuMesh& m, double scale = 1.0, double invisible = 0.0) {
     gl.BindVertexArray(m.vao);
-    glDrawElements(GL_TRIANGLES, m.index_count, GL_UNSIGNED_INT, nullptr);
+    if (m.lod_count > 0 && m.lod_error * scale < invisible)
+      glDrawElements(GL_TRIANGLES, m.lod_count, GL_UNSIGNED_INT,
+                     reinterpret_cast<const void*>(std::size_t(m.index_count) * sizeof(std::uint32_t)));
+    else
+      glDrawElements(GL_TRIANGLES, m.index_count, GL_UNSIGNED_INT, nullptr);
   }
 };
 
@@ -418,10 +431,29 @@ const LitProgram& Renderer::Impl::program(bool ground, bool shadows) {
   return p;
 }
 
-GpuMesh Renderer::Impl::upload(const std::vector<float>& v, const std::vector<std::uint32_t>& idx, bool closed) {
+GpuMesh Renderer::Impl::upload(const std::vector<float>& v, const std::vector<std::uint32_t>& idx_in, bool closed,
+                               bool simplify) {
   GpuMesh m;
   m.closed = closed;
+  // Triangles reordered for the post-transform vertex cache (llvmpipe's vertex stage is the cost of
+  // a large mesh), then, for meshes, one simplified level at ≤ 0.5 % of the mesh's extent
+  // (meshoptimizer; kept when it removes at least half the triangles).
+  const std::size_t nv = v.size() / 6;
+  std::vector<std::uint32_t> idx(idx_in.size());
+  if (!idx.empty()) meshopt_optimizeVertexCache(idx.data(), idx_in.data(), idx_in.size(), nv);
   m.index_count = static_cast<GLsizei>(idx.size());
+  if (simplify && idx.size() >= 3 * 256) {
+    std::vector<std::uint32_t> lod(idx.size());
+    float error = 0.0f;
+    lod.resize(meshopt_simplify(lod.data(), idx.data(), idx.size(), v.data(), nv, 6 * sizeof(float), idx.size() / 8, 5e-3f, 0,
+                                &error));
+    if (!lod.empty() && 2 * lod.size() <= idx.size()) {
+      meshopt_optimizeVertexCache(lod.data(), lod.data(), lod.size(), nv);
+      m.lod_count = static_cast<GLsizei>(lod.size());
+      m.lod_error = double(error) * meshopt_simplifyScale(v.data(), nv, 6 * sizeof(float));
+      idx.insert(idx.end(), lod.begin(), lod.end());
+    }
+  }
   Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
   for (std::size_t k = 0; k < v.size(); k += 6) {
     const Vec3 p(v[k], v[k + 1], v[k + 2]);
@@ -599,7 +631,7 @@ const GpuMesh& Renderer::Impl::mesh_for(const DrawItem& item) {
   }
   if (const auto it = meshes.find(item.mesh_path); it != meshes.end()) return it->second;
   const std::shared_ptr<const MeshData> data = MeshCache::shared().get(item.mesh_path);
-  return meshes.emplace(item.mesh_path, upload(data->vertices, data->indices, false)).first->second;
+  return meshes.emplace(item.mesh_path, upload(data->vertices, data->indices, false, true)).first->second;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -620,6 +652,7 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
   const Mat4d V = look_at(camera.eye, camera.target, camera.up);
   const Mat4d P = perspective(camera.fov_deg * M_PI / 180.0, double(o.width) / o.height, camera.near_m, camera.far_m);
   const Mat4d PV = P * V;
+  const double pixels_per_radian = 0.5 * o.height / std::tan(0.5 * camera.fov_deg * M_PI / 180.0);
 
   // 1. Per item matrices and bounds (meshes are loaded/uploaded here, before any drawing).
   m.prepared.clear();
@@ -637,6 +670,7 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
     p.center = item.X_WG * s.cwiseProduct(mesh.center);
     p.radius = s.cwiseProduct(mesh.half_extent).norm();
     p.eye_distance = (p.center - camera.eye).norm();
+    p.scale = s.cwiseAbs().maxCoeff();
     p.rgba = item.rgba;
     p.mirrored = s.prod() * item.X_WG.R.determinant() < 0;
     m.prepared.push_back(p);
@@ -702,7 +736,8 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
         else
           glDisable(GL_CULL_FACE);  // open or unreliably wound meshes cast from both sides
         glFrontFace(p.mirrored ? GL_CW : GL_CCW);
-        m.draw_mesh(*p.mesh);
+        // A deviation below one texel of the map does not change it.
+        m.draw_mesh(*p.mesh, p.scale, o.level_of_detail ? texel_world : 0.0);
       }
       glDisable(GL_POLYGON_OFFSET_FILL);
       glCullFace(GL_BACK);
@@ -742,7 +777,10 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
     else
       glDisable(GL_CULL_FACE);
     glFrontFace(p.mirrored ? GL_CW : GL_CCW);
-    m.draw_mesh(*p.mesh);
+    // The simplified mesh where its deviation projects below half a pixel at the item's nearest
+    // point (focal length in pixels over the distance).
+    const double nearest = std::max(p.eye_distance - p.radius, camera.near_m);
+    m.draw_mesh(*p.mesh, p.scale, o.level_of_detail ? 0.5 * nearest / pixels_per_radian : 0.0);
   };
   m.order.clear();
   for (std::size_t k = 0; k < m.prepared.size(); ++k) {

@@ -34,6 +34,10 @@ struct RenderOptions {
   bool shadows = true;
   int shadow_map_size = 1024;          // 2048² costs ~2 ms more per 640×480 frame on llvmpipe
   int samples = 1;                       // MSAA samples (llvmpipe offers 4; costs ~45 % of the frame rate)
+  // Level of detail for meshes: each mesh also carries one simplified version (≤ 0.5 % of its
+  // extent, at most an eighth of its triangles), drawn where its deviation is invisible: below half
+  // a pixel at the item's nearest point in the picture, below one texel in the shadow map.
+  bool level_of_detail = true;
   std::array<float, 3> background{0.85f, 0.88f, 0.92f};
   Vec3 light_direction{-0.4, -0.3, -1.0};  // world, towards which the light shines
 };

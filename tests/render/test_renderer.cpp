@@ -7,6 +7,7 @@
 // edges, where 4× MSAA gives partially covered pixels (a pixel counts as covered when more than half
 // of it is, as its centre would be without MSAA).
 #include <gtest/gtest.h>
+#include <fstream>
 
 #include <png.h>
 
@@ -418,6 +419,49 @@ TEST(Meshes, RenderWhereTheyAreAndAnObjCubeLooksLikeABox) {
   r.draw({cube}, camera);
   const ImageDifference d = compare_images(a, r.read(), 2);
   EXPECT_EQ(d.differing_pixels, 0) << "max channel difference " << d.max_channel_difference;
+}
+
+// A UV sphere of 2·n² triangles (radius 0.5 m) as an OBJ file in a temporary folder.
+std::string fine_sphere_obj(int n) {
+  const auto path = std::filesystem::temp_directory_path() / ("loopsim-fine-sphere-" + std::to_string(::getpid()) + ".obj");
+  std::ofstream f(path);
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j < 2 * n; ++j) {
+      const double th = M_PI * i / n, ph = M_PI * j / n;
+      f << "v " << 0.5 * std::sin(th) * std::cos(ph) << ' ' << 0.5 * std::sin(th) * std::sin(ph) << ' ' << 0.5 * std::cos(th) << "\n";
+    }
+  auto id = [&](int i, int j) { return 1 + i * 2 * n + (j % (2 * n)); };
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < 2 * n; ++j) {
+      f << "f " << id(i, j) << ' ' << id(i + 1, j) << ' ' << id(i + 1, j + 1) << "\n";
+      f << "f " << id(i, j) << ' ' << id(i + 1, j + 1) << ' ' << id(i, j + 1) << "\n";
+    }
+  return path.string();
+}
+
+// The level of detail is invisible: an 80 000-triangle sphere drawn small (far away, where the
+// simplified version is used in the picture and the shadow map) gives the picture of the full mesh
+// within the golden images' tolerance (16 levels, 0.5 % of the pixels), and so does the same
+// sphere close up (where the full mesh is drawn).
+TEST(Meshes, LevelOfDetailDoesNotChangeThePicture) {
+  const std::string sphere = fine_sphere_obj(200);
+  for (double distance : {3.0, 30.0}) {
+    RenderOptions o = small(320, 240);
+    o.shadows = true;
+    o.ground = true;
+    o.ground_height = -0.5;
+    Renderer lod(o);
+    o.level_of_detail = false;
+    Renderer full(o);
+    const Camera camera = looking_along_y(distance, distance > 10 ? 8.0 : 40.0);
+    const std::vector<DrawItem> items = {mesh_item(sphere, Vec3::Zero())};
+    lod.draw(items, camera);
+    full.draw(items, camera);
+    const ImageDifference d = compare_images(lod.read(), full.read(), 16);
+    EXPECT_LE(d.differing_pixels, 320 * 240 / 200) << "distance " << distance << ": max channel difference "
+                                                   << d.max_channel_difference;
+  }
+  std::filesystem::remove(sphere);
 }
 
 TEST(Meshes, AMissingFileIsARenderErrorNamingThePath) {
