@@ -26,4 +26,8 @@ struct DrawItem {
 // X_WL per link (Model::links order), e.g. from link_poses(model, q) or a bodies.csv row.
 std::vector<DrawItem> build_scene(const Model& model, const std::vector<Transform>& X_WL);
 
+// The world axis-aligned bounding box of the items (meshes by their vertices' box, scaled):
+// {lo, hi}; {0, 0} when there are none.
+std::pair<Vec3, Vec3> bounding_box(const std::vector<DrawItem>& items);
+
 }  // namespace loopsim::render

@@ -60,8 +60,13 @@ FrameSettings frame_settings(const RenderSettings& render, const std::string& sc
       else if (value == "follow") s.mode = FrameSettings::CameraMode::Follow;
       else if (value == "orbit") s.mode = FrameSettings::CameraMode::Orbit;
       else rd.fail(key, "must be fixed, follow or orbit, not '" + value + "'");
-    } else if (key == "camera.position") s.camera.eye = rd.vec3(key, value);
-    else if (key == "camera.target") s.camera.target = rd.vec3(key, value);
+    } else if (key == "camera.position") {
+      s.camera.eye = rd.vec3(key, value);
+      s.camera_placed = true;
+    } else if (key == "camera.target") {
+      s.camera.target = rd.vec3(key, value);
+      s.camera_placed = true;
+    }
     else if (key == "camera.fov") s.camera.fov_deg = rd.number(key, value);
     else if (key == "camera.link") s.follow_link = value;
     else if (key == "camera.offset") s.offset = rd.vec3(key, value);
@@ -87,6 +92,21 @@ FrameSettings frame_settings(const RenderSettings& render, const std::string& sc
   if (s.compression < 0 || s.compression > 9) rd.fail("compression", "must be a zlib level 0-9");
   if (s.options.samples < 1) s.options.samples = 1;
   return s;
+}
+
+Camera frame_box(const Camera& base, const Vec3& lo, const Vec3& hi, double aspect) {
+  Camera c = base;
+  const Vec3 centre = 0.5 * (lo + hi);
+  const double r = std::max(0.5 * (hi - lo).norm(), 1e-3);  // the box's bounding sphere
+  const double half_v = 0.5 * base.fov_deg * M_PI / 180.0;
+  const double half_h = std::atan(std::max(aspect, 1e-3) * std::tan(half_v));
+  // The sphere touches the narrower half-angle's sides at distance r / sin(half); 10 % margin.
+  const double d = 1.1 * r / std::sin(std::min(half_v, half_h));
+  c.target = centre;
+  c.eye = centre + d * Vec3(4.0, -4.0, 3.0).normalized();  // the default direction of view
+  c.near_m = std::min(base.near_m, 0.5 * (d - r));
+  c.far_m = std::max(base.far_m, d + 4.0 * r);
+  return c;
 }
 
 Camera camera_at(const FrameSettings& s, double t, const Vec3& followed) {

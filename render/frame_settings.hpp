@@ -5,7 +5,8 @@
 //     fps: 30                      # frames per second of simulated time (own clock)
 //     width: 640
 //     height: 480
-//     camera: {mode: fixed, position: [4, -4, 3], target: [0, 0, 0], fov: 45}
+//     camera: {mode: fixed, position: [4, -4, 3], target: [0, 0, 0], fov: 45}   # without position and
+//     #  target: framing the model's bounding box in the first frame, seen from (4, -4, 3)
 //     #  mode: follow, link: chassis, offset: [-6, -3, 2.5]   eye = link origin + offset (world axes),
 //     #                                                       looking at the link origin
 //     #  mode: orbit, target: [0, 0, 0], radius: 5, height: 2, period: 10   (s per revolution)
@@ -34,6 +35,8 @@ struct FrameSettings {
   enum class CameraMode { Fixed, Follow, Orbit };
   CameraMode mode = CameraMode::Fixed;
   Camera camera;                 // fixed: eye/target; others: fov, up, near/far
+  bool camera_placed = false;    // camera.position or camera.target given; else a fixed camera
+                                 // frames the model's bounding box in the first frame
   std::string follow_link;
   Vec3 offset{-4.0, -4.0, 2.5};  // follow
   double orbit_radius = 5.0, orbit_height = 2.0, orbit_period = 10.0;
@@ -43,6 +46,11 @@ struct FrameSettings {
 };
 
 FrameSettings frame_settings(const RenderSettings& render, const std::string& scene_file);
+
+// `base` moved to look at the centre of the box [lo, hi] from the default direction (4, -4, 3),
+// as far back as makes the box's bounding sphere fit the vertical and horizontal fields of view
+// (aspect = width / height) with a 10 % margin.
+Camera frame_box(const Camera& base, const Vec3& lo, const Vec3& hi, double aspect);
 
 // The camera at simulated time t, given the followed link's world position (follow mode).
 Camera camera_at(const FrameSettings& s, double t, const Vec3& followed = Vec3::Zero());

@@ -6,6 +6,7 @@ add_library(loopsim_core
   model/model_builder.cpp
   parse/resource_path.cpp
   parse/urdf.cpp
+  parse/loops_sidecar.cpp
   parse/scene_yaml.cpp
   dynamics/kinematics.cpp
   dynamics/constraints.cpp

@@ -13,7 +13,8 @@ function(loopsim_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-loopsim_add_test(test_parse parse/test_urdf_spellings.cpp parse/test_urdf_errors.cpp parse/test_resource_path.cpp)
+loopsim_add_test(test_parse parse/test_urdf_spellings.cpp parse/test_urdf_errors.cpp parse/test_resource_path.cpp
+  parse/test_closures.cpp)
 loopsim_add_test(test_scene parse/test_scene.cpp)
 loopsim_add_test(test_integrators solver/test_integrators.cpp)
 loopsim_add_test(test_model model/test_merge.cpp model/test_rows.cpp)

@@ -37,11 +37,14 @@ std::string fmt(double x) {
   return s.str();
 }
 
-// Checks one link's <inertial>: negative mass, a tensor that is not positive semi-definite, or one
-// that violates the triangle inequality (J1 + J2 ≥ J3 for principal moments) are errors; a singular
-// tensor (some principal moment zero, as planar models write it) is a warning.
-void check_inertial(const LinkSpec& link, Diagnostics& diagnostics) {
-  const InertialSpec& in = *link.inertial;
+// Checks one link's <inertial>: negative mass or a tensor that is not positive semi-definite are
+// errors; a singular tensor (some principal moment zero, as planar models write it) is a warning.
+// A tensor that violates the triangle inequality (J1 + J2 ≥ J3 for principal moments; published
+// models do, by a few per cent) is repaired with a warning: the two smaller moments are raised by
+// half the deficit each, J1' + J2' = J3 — the least change of the trace that makes the tensor
+// one a body can have (a flat one), about the same principal axes.
+void check_inertial(LinkSpec& link, Diagnostics& diagnostics) {
+  InertialSpec& in = *link.inertial;
   if (!std::isfinite(in.mass)) throw InputError(in.where, "link '" + link.name + "' has a mass that is not a finite number");
   if (in.mass < 0.0)
     throw InputError(in.where, "link '" + link.name + "' has negative mass " + fmt(in.mass) + " kg");
@@ -56,8 +59,17 @@ void check_inertial(const LinkSpec& link, Diagnostics& diagnostics) {
   if (J(0) < -tol)
     throw InputError(in.where, "link '" + link.name + "' has an inertia that is not positive definite (principal moments " + moments + ")");
   const bool singular = J(0) <= tol;
-  if (J(0) + J(1) < J(2) - tol && !singular)
-    throw InputError(in.where, "link '" + link.name + "' has an inertia that violates the triangle inequality J1 + J2 >= J3 (principal moments " + moments + ")");
+  if (J(0) + J(1) < J(2) - tol && !singular) {
+    Eigen::SelfAdjointEigenSolver<Mat3> full(in.inertia);
+    const double half_deficit = 0.5 * (J(2) - J(0) - J(1));
+    const Vec3 repaired(J(0) + half_deficit, J(1) + half_deficit, J(2));
+    in.inertia = full.eigenvectors() * repaired.asDiagonal() * full.eigenvectors().transpose();
+    in.inertia = 0.5 * (in.inertia + in.inertia.transpose());
+    diagnostics.warn(in.where, "link '" + link.name + "' has an inertia that violates the triangle inequality J1 + J2 >= J3 (principal moments " +
+                                   moments + ", by " + fmt(100.0 * (J(2) - J(0) - J(1)) / J(2)) + " % of J3): repaired to " + fmt(repaired(0)) +
+                                   ", " + fmt(repaired(1)) + ", " + fmt(repaired(2)) + " kg·m² (the two smaller moments raised by half the deficit each)");
+    return;
+  }
   if (singular && in.mass > 0.0)
     diagnostics.warn(in.where, "link '" + link.name + "' has a singular inertia (principal moments " + moments +
                                    "): accepted as a planar or point-mass idealization; the joints must fix the rotations it does not resist");
@@ -74,7 +86,7 @@ Frames axis_frames(const Vec3& axis) {
 
 class Builder {
  public:
-  Builder(const RobotSpec& spec, Diagnostics& d) : spec_(spec), diag_(d) {}
+  Builder(const RobotSpec& spec, Diagnostics& d) : spec_(spec), diag_(d) {}  // a copy: repairs edit it
 
   Model build() {
     m_.name = spec_.name;
@@ -94,7 +106,7 @@ class Builder {
   }
 
  private:
-  const RobotSpec& spec_;
+  RobotSpec spec_;
   Diagnostics& diag_;
   Model m_;
   std::map<std::string, int> link_index_;
@@ -182,7 +194,7 @@ class Builder {
   }
 
   void check_links() {
-    for (const auto& l : spec_.links)
+    for (auto& l : spec_.links)
       if (l.inertial) check_inertial(l, diag_);
   }
 
@@ -229,14 +241,31 @@ class Builder {
         parts[b].push_back({in->mass, X_TI.p, X_TI.R, in->inertia});
       }
     }
+    // Massless moving bodies (links between the revolutes of a ball joint written as three, a
+    // dummy root made floating) get a floor, as MuJoCo's boundmass/boundinertia do: 1e-3 of the
+    // lightest massive body's mass, and the inertia of a uniform sphere of 1 cm radius with it.
+    double lightest = 0.0;
+    for (const auto& p : parts) {
+      const double m = combine_mass_properties(p).mass;
+      if (m > 0.0 && (lightest == 0.0 || m < lightest)) lightest = m;
+    }
+    const double floor_mass = 1e-3 * lightest;
+    const double floor_inertia = 0.4 * floor_mass * 1e-4;
     for (size_t b = 0; b < m_.bodies.size(); ++b) {
       Body& body = m_.bodies[b];
       const int t = m_.find_link(body.name);
-      const MassProperties mp = combine_mass_properties(parts[b]);
+      MassProperties mp = combine_mass_properties(parts[b]);
       if (!(mp.mass > 0.0)) {
         const auto& j = spec_.joints[m_.links[t].parent_joint];
-        throw InputError(spec_.links[t].where, "link '" + body.name + "' moves (joint '" + j.name +
-                                                   "') but has zero mass; give it an <inertial> with positive mass or weld it to a massive link with a fixed joint");
+        const std::string what = "link '" + body.name + "' moves (joint '" + j.name + "') but has zero mass";
+        if (!(floor_mass > 0.0))
+          throw InputError(spec_.links[t].where, what + ", and no moving body has mass; give it an <inertial> with positive mass or weld it to a massive link with a fixed joint");
+        diag_.warn(spec_.links[t].where, what + ": given " + fmt(floor_mass) + " kg and inertia " + fmt(floor_inertia) +
+                                             " kg·m² about each axis (1e-3 of the lightest massive body, a 1 cm sphere)");
+        mp.mass = floor_mass;
+        mp.com = Vec3::Zero();
+        mp.inertia = floor_inertia * Mat3::Identity();
+        parts[b].clear();
       }
       // Body axes: those of the top link's inertial frame (the URDF <inertial> frame), else the
       // link frame; origin at the welded group's centre of mass.
@@ -304,8 +333,8 @@ class Builder {
         m_.merged.push_back({j.name, j.parent, j.child});
         continue;
       }
-      if (j.type == JointType::Spherical || j.type == JointType::Universal || j.type == JointType::Cylindrical ||
-          j.type == JointType::Distance)
+      if ((j.type == JointType::Spherical && j.spelling == "joint") || j.type == JointType::Universal ||
+          j.type == JointType::Cylindrical || j.type == JointType::Distance)
         throw InputError(j.where, "joint '" + j.name + "' has type '" + std::string(to_string(j.type)) +
                                       "', which URDF does not have; write it as a <loop> element");
       m_.joint_of_tree_joint[k] = static_cast<int>(m_.joints.size());

@@ -135,6 +135,8 @@ struct Scene {
   std::string name;                    // its stem: out/<name> is the default output folder
   std::string model;                   // model path, resolved relative to the scene file
   SourceLocation model_where;
+  std::string loops;                   // an Extended URDF loop sidecar (resolved like model), or empty
+  bool floating_base = false;          // base: floating (the root link free) | fixed (welded, default)
   double duration = 1.0;               // s
   Vec3 gravity{0.0, 0.0, -9.81};       // m/s², world
   std::map<std::string, JointInitial> initial;

@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 using Keys = std::vector<std::string>;
 
 // The keys of each map with fixed keys, in documentation order (listed by "unknown key" errors).
-const Keys kSceneKeys = {"model",    "duration",      "gravity", "initial", "effects",     "loads",  "vehicle",
+const Keys kSceneKeys = {"model",    "loops", "base", "duration",      "gravity", "initial", "effects",     "loads",  "vehicle",
                          "tires",    "steering",      "speed_control", "aero", "equilibrium", "reference", "solver",
                          "outputs", "render"};
 const Keys kInitialKeys = {"joints", "hold", "velocity"};
@@ -278,6 +278,11 @@ class Reader {
         const fs::path path = text(e.value, "a file path");
         s.model = (path.is_absolute() ? path : fs::path(base_dir) / path).string();
         s.model_where = where(e);
+      } else if (key == "loops") {
+        const fs::path path = text(e.value, "a file path (an Extended URDF loop sidecar)");
+        s.loops = (path.is_absolute() ? path : fs::path(base_dir) / path).string();
+      } else if (key == "base") {
+        s.floating_base = choice(e.value, "base", {"fixed", "floating"}) == "floating";
       } else if (key == "duration") {
         s.duration = number(e.value, Bound::positive);
       } else if (key == "gravity") {
@@ -711,6 +716,7 @@ void write_scene_copy(const std::string& scene_path, const Scene& scene, const s
   text << in.rdbuf();
   YAML::Node root = load_document(text.str(), scene_path);
   root["model"] = fs::absolute(scene.model).lexically_normal().string();
+  if (!scene.loops.empty()) root["loops"] = fs::absolute(scene.loops).lexically_normal().string();
   if (scene.reference && !scene.reference->file.empty() && root["reference"] && root["reference"]["file"])
     root["reference"]["file"] = fs::absolute(scene.reference->file).lexically_normal().string();
   YAML::Emitter out;

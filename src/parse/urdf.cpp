@@ -5,9 +5,11 @@
 #include <tinyxml2.h>
 #include <urdf_parser/urdf_parser.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <regex>
 #include <set>
@@ -71,7 +73,12 @@ const std::map<std::string, ElementSchema>& schema() {
       {"loop_joint", {{"name", "type"}, {"link1", "link2", "axis", "axis2", "length", "limit", "dynamics", "origin"}}},
       {"link1", {{"link", "xyz", "rpy"}, {"origin"}}},
       {"link2", {{"link", "xyz", "rpy"}, {"origin"}}},
-      {"constraint", {{"name", "type"}, {"predecessor", "successor"}}},
+      {"constraint", {{"name", "type"}, {"predecessor", "successor", "ratio", "offset", "parent", "child", "parent_origin",
+                                          "child_origin", "parent_axis", "child_axis"}}},
+      {"constraint>parent", {{"link"}, {}}},
+      {"constraint>child", {{"link"}, {}}},
+      {"parent_axis", {{"xyz"}, {}}},
+      {"child_axis", {{"xyz"}, {}}},
       {"loop_constraint", {{"name", "type"}, {"parent", "child", "parent_origin", "child_origin", "axis", "axis2", "length"}}},
       {"loop_constraint>parent", {{"link", "xyz", "rpy"}, {"origin"}}},
       {"loop_constraint>child", {{"link", "xyz", "rpy"}, {"origin"}}},
@@ -186,6 +193,7 @@ class Reader {
   std::map<std::string, LinkXml> links_;
   std::vector<std::string> link_order_;
   std::vector<const XMLElement*> joints_;
+  std::vector<const XMLElement*> second_parent_;  // joints whose child already has a parent: loops
   std::map<std::string, const XMLElement*> joint_by_name_;
 
   SourceLocation at(int line) const { return {file_, line}; }
@@ -340,12 +348,20 @@ class Reader {
       if (!links_.count(pl)) throw InputError(at(p), what + " names unknown parent link '" + pl + "'");
       if (!links_.count(cl)) throw InputError(at(c), what + " names unknown child link '" + cl + "'");
       if (parent_of.count(cl)) {
+        // URDF allows one parent (urdfdom silently keeps the last one). The later joint is what
+        // closes the loop: it is read as a loop closure with the same frames, and said so.
         const XMLElement* first = parent_of.at(cl);
-        throw InputError(at(e), "link '" + cl + "' has two parents: joint '" + std::string(first->Attribute("name")) +
-                                    "' (line " + std::to_string(first->GetLineNum()) + ") and " + what +
-                                    "; a link can have only one parent joint, close the loop with a <loop> element instead");
+        if (type == "floating")
+          throw InputError(at(e), "link '" + cl + "' has two parents: joint '" + std::string(first->Attribute("name")) +
+                                      "' (line " + std::to_string(first->GetLineNum()) + ") and floating " + what +
+                                      ", which constrains nothing; remove it");
+        diag_.warn(at(e), "link '" + cl + "' is the child of two joints, '" + std::string(first->Attribute("name")) + "' (line " +
+                              std::to_string(first->GetLineNum()) + ") and '" + name + "'; URDF allows one parent: " + what +
+                              " is read as a loop closure (type " + type + ") between '" + pl + "' and '" + cl + "'");
+        second_parent_.push_back(e);
+      } else {
+        parent_of[cl] = e;
       }
-      parent_of[cl] = e;
       if (const XMLElement* a = e->FirstChildElement("axis")) {
         const Vec3 axis = vec3(a, "xyz", Vec3::UnitX());
         if (axis.norm() < 1e-12 && type != "fixed" && type != "floating")
@@ -368,6 +384,28 @@ class Reader {
   }
 
   // ----- pass 2: the standard part through urdfdom ----------------------------------------------
+  bool is_second_parent(const XMLElement* e) const {
+    return std::find(second_parent_.begin(), second_parent_.end(), e) != second_parent_.end();
+  }
+
+  // The document without the joints read as loops, for urdfdom (which would give their children
+  // a second parent by overwriting the first).
+  std::string without_second_parents(const std::string& xml) const {
+    std::set<std::string> names;
+    for (const XMLElement* e : second_parent_) names.insert(e->Attribute("name"));
+    tinyxml2::XMLDocument doc;
+    doc.Parse(xml.c_str(), xml.size());
+    XMLElement* robot = doc.RootElement();
+    for (XMLElement* e = robot->FirstChildElement("joint"); e;) {
+      XMLElement* next = e->NextSiblingElement("joint");
+      if (const char* n = e->Attribute("name"); n && names.count(n)) robot->DeleteChild(e);
+      e = next;
+    }
+    tinyxml2::XMLPrinter printer;
+    doc.Print(&printer);
+    return printer.CStr();
+  }
+
   class Capture : public console_bridge::OutputHandler {
    public:
     std::vector<std::string> errors, warnings;
@@ -432,9 +470,13 @@ class Reader {
             std::string list;
             for (size_t i = 0; i < searched.size() && i < 3; ++i) list += (i ? ", " : "") + searched[i];
             if (searched.size() > 3) list += ", ...";
-            throw InputError(at(mesh_line), "link '" + link + "': mesh file '" + m->filename + "' does not exist (looked for " + list + ")");
+            const std::string what = "link '" + link + "': mesh file '" + m->filename + "' does not exist (looked for " + list + ")";
+            if (options_.missing_mesh_is_error) throw InputError(at(mesh_line), what);
+            // No mesh is needed for the DOF or a simulation; rendering draws a stand-in.
+            diag_.warn(at(mesh_line), what + "; not needed without rendering, drawn as a stand-in box when rendering");
+          } else {
+            out.mesh_path = *found;
           }
-          out.mesh_path = *found;
         }
         break;
       }
@@ -445,7 +487,7 @@ class Reader {
   void read_standard(const std::string& xml, RobotSpec& spec) {
     Capture capture;
     console_bridge::useOutputHandler(&capture);
-    urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(xml);
+    urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(second_parent_.empty() ? xml : without_second_parents(xml));
     console_bridge::restorePreviousOutputHandler();
     if (!model) {
       const std::string first = capture.errors.empty() ? "urdfdom could not read the model" : capture.errors.front();
@@ -493,6 +535,7 @@ class Reader {
     }
 
     for (const XMLElement* e : joints_) {
+      if (is_second_parent(e)) continue;
       const std::string name = e->Attribute("name");
       const urdf::JointConstSharedPtr j = model->getJoint(name);
       JointSpec js;
@@ -589,10 +632,213 @@ class Reader {
     std::tie(out.successor, out.p_S) = read_link_point(e, "successor", what);
   }
 
-  void read_extensions(const XMLElement* robot, RobotSpec& spec) const {
+  // ----- the other closure spellings -----------------------------------------------------------
+  // The older URDF+ transmission: q(successor's joint) = ratio · q(predecessor's joint) + offset.
+  void read_rolling(const XMLElement* e, RobotSpec& spec) const {
+    CouplingSpec c;
+    c.spelling = "rolling";
+    c.where = at(e);
+    c.name = required(e, "name", "<constraint type=\"rolling\">");
+    const std::string what = "<constraint type=\"rolling\"> '" + c.name + "'";
+    c.leader_link = link_attr(required_child(e, "predecessor", what), "link", what + " <predecessor>");
+    c.follower_link = link_attr(required_child(e, "successor", what), "link", what + " <successor>");
+    c.ratio = number(required_child(e, "ratio", what), "value", 1.0);
+    if (const XMLElement* o = e->FirstChildElement("offset")) c.offset = number(o, "value", 0.0);
+    spec.couplings.push_back(c);
+  }
+
+  // The closure proposed to urdfdom: frames <parent_origin> in the parent link and <child_origin>
+  // in the child link coincide, except for the motion about/along <parent_axis> (in the parent's
+  // constraint frame); a universal joint's second axis is <child_axis>, fixed in the child.
+  void read_urdfdom_constraint(const XMLElement* e, RobotSpec& spec) {
+    JointSpec j;
+    j.is_loop = true;
+    j.spelling = "urdfdom constraint";
+    j.where = at(e);
+    j.name = required(e, "name", "<constraint>");
+    const std::string what = "<constraint> '" + j.name + "'";
+    std::string type = required(e, "type", what);
+    const std::string written = type;
+    if (type.size() > 6 && type.compare(type.size() - 6, 6, "_joint") == 0) type.resize(type.size() - 6);
+    if (type == "link") {
+      // The proposal names a cut link but defines no equations for it: say so instead of guessing.
+      diag_.warn(at(e), what + " has type 'link', which the urdfdom proposal does not define equations for: "
+                               "not read, the loop stays open (write it as a <loop> of the joint the link makes)");
+      return;
+    }
+    static const std::set<std::string> known{"revolute", "continuous", "prismatic", "universal", "spherical", "fixed"};
+    if (!known.count(type))
+      throw InputError(at(e), what + " has unknown type '" + written + "' (revolute, prismatic, universal or spherical, optionally with '_joint')");
+    j.type = *joint_type_from_string(type);
+    const XMLElement* p = required_child(e, "parent", what);
+    const XMLElement* c = required_child(e, "child", what);
+    j.parent = link_attr(p, "link", what + " <parent>");
+    j.child = link_attr(c, "link", what + " <child>");
+    j.X_PJ = pose_attributes(e->FirstChildElement("parent_origin"));
+    j.X_CJ = pose_attributes(e->FirstChildElement("child_origin"));
+    if (const XMLElement* a = e->FirstChildElement("parent_axis")) j.axis = vec3(a, "xyz", Vec3::UnitX());
+    if (j.type == JointType::Universal) {
+      const XMLElement* a2 = e->FirstChildElement("child_axis");
+      if (!a2) throw InputError(at(e), "universal " + what + " needs a <child_axis> element (its second axis)");
+      j.axis2 = vec3(a2, "xyz", Vec3::UnitY());
+    }
+    if (j.type != JointType::Spherical && j.type != JointType::Fixed && j.axis.norm() < 1e-12)
+      throw InputError(at(e->FirstChildElement("parent_axis")), what + " has a zero <parent_axis>");
+    spec.loops.push_back(std::move(j));
+  }
+
+  // A <joint> whose child link already has a parent joint: the same frames as a tree joint (the
+  // joint frame at <origin> in the parent, the child's link frame on it at zero displacement).
+  void read_second_parent(const XMLElement* e, RobotSpec& spec) const {
+    JointSpec j;
+    j.is_loop = true;
+    j.spelling = "second parent joint";
+    j.where = at(e);
+    j.name = e->Attribute("name");
+    j.type = *joint_type_from_string(e->Attribute("type"));
+    j.parent = e->FirstChildElement("parent")->Attribute("link");
+    j.child = e->FirstChildElement("child")->Attribute("link");
+    j.X_PJ = pose_of(e);
+    read_axes(e, j);
+    spec.loops.push_back(std::move(j));
+  }
+
+  // World poses of the links at the file's zero pose (every tree joint at zero displacement).
+  const std::map<std::string, Transform>& zero_pose(const RobotSpec& spec) {
+    if (!zero_pose_.empty()) return zero_pose_;
+    std::map<std::string, const JointSpec*> parent;
+    for (const auto& j : spec.joints) parent[j.child] = &j;
+    std::function<Transform(const std::string&, int)> pose = [&](const std::string& link, int depth) -> Transform {
+      if (auto it = zero_pose_.find(link); it != zero_pose_.end()) return it->second;
+      const auto it = parent.find(link);
+      const Transform X = (it == parent.end() || depth > 100000) ? Transform{} : pose(it->second->parent, depth + 1) * it->second->X_PJ;
+      zero_pose_[link] = X;
+      return X;
+    };
+    for (const auto& l : spec.links) pose(l.name, 0);
+    return zero_pose_;
+  }
+
+  // Text of a child element of an SDF element (<parent>L</parent>).
+  std::string sdf_text(const XMLElement* e, const char* tag, const std::string& what) const {
+    const XMLElement* c = required_child(e, tag, what);
+    const char* t = c->GetText();
+    std::string v = t ? t : "";
+    v.erase(0, v.find_first_not_of(" \t\r\n"));
+    v.erase(v.find_last_not_of(" \t\r\n") + 1);
+    if (v.empty()) throw InputError(at(c), what + " <" + tag + "> is empty");
+    return v;
+  }
+
+  std::vector<double> sdf_numbers(const XMLElement* e, size_t n) const {
+    const std::string text = e->GetText() ? e->GetText() : "";
+    std::istringstream in(text);
+    std::vector<double> out;
+    std::string token;
+    while (in >> token) {
+      char* end = nullptr;
+      const double v = std::strtod(token.c_str(), &end);
+      if (end == token.c_str() || *end != '\0' || !std::isfinite(v)) out.assign(n + 1, 0.0);  // reported below
+      out.push_back(v);
+    }
+    if (out.size() != n)
+      throw InputError(at(e), "<" + std::string(e->Name()) + "> must be " + std::to_string(n) + " finite numbers, not '" + text + "'");
+    return out;
+  }
+
+  // Gazebo's closure: an SDF joint inside <gazebo>. Its <pose> is the joint frame in the child
+  // link's frame (SDF convention); the parent's frame is where that frame is at the file's zero
+  // pose. <axis><xyz> is in the joint frame (or the model frame with use_parent_model_frame or
+  // expressed_in="__model__", SDF 1.5-1.7).
+  void read_gazebo_joint(const XMLElement* e, RobotSpec& spec) {
+    const std::string name = attr_or(e, "name", "");
+    const std::string what = "<gazebo> <joint> '" + name + "'";
+    if (name.empty()) throw InputError(at(e), "<gazebo> <joint> needs a 'name' attribute");
+    const std::string type = attr_or(e, "type", "");
+    static const std::map<std::string, JointType> types{{"revolute", JointType::Revolute}, {"continuous", JointType::Continuous},
+                                                        {"prismatic", JointType::Prismatic}, {"fixed", JointType::Fixed},
+                                                        {"ball", JointType::Spherical}, {"universal", JointType::Universal}};
+    const auto t = types.find(type);
+    if (t == types.end()) {
+      diag_.warn(at(e), what + " has type '" + type + "', which loopsim does not read (revolute, continuous, prismatic, fixed, ball, universal): "
+                               "not read, the loop it closes stays open");
+      return;
+    }
+    JointSpec j;
+    j.is_loop = true;
+    j.spelling = "gazebo joint";
+    j.where = at(e);
+    j.name = name;
+    j.type = t->second;
+    j.parent = sdf_text(e, "parent", what);
+    j.child = sdf_text(e, "child", what);
+    for (const std::string* l : {&j.parent, &j.child})
+      if (!links_.count(*l)) throw InputError(at(e->FirstChildElement(l == &j.parent ? "parent" : "child")), what + " names unknown link '" + *l + "'");
+    if (const XMLElement* p = e->FirstChildElement("pose")) {
+      if (const char* rel = p->Attribute("relative_to"); rel && std::string(rel) != j.child)
+        throw InputError(at(p), what + " <pose relative_to=\"" + rel + "\">: only poses in the child link's frame are read");
+      const auto v = sdf_numbers(p, 6);
+      j.X_CJ = {rotation_from_rpy(Vec3(v[3], v[4], v[5])), Vec3(v[0], v[1], v[2])};
+    }
+    const auto& X_W = zero_pose(spec);
+    const Transform X_WJ = X_W.at(j.child) * j.X_CJ;
+    j.X_PJ = X_W.at(j.parent).inverse() * X_WJ;
+    auto axis = [&](const char* tag, Vec3 fallback) -> std::optional<Vec3> {
+      const XMLElement* a = e->FirstChildElement(tag);
+      if (!a) return std::nullopt;
+      const XMLElement* x = a->FirstChildElement("xyz");
+      if (!x) return fallback;
+      const auto v = sdf_numbers(x, 3);
+      Vec3 out(v[0], v[1], v[2]);
+      const char* in = x->Attribute("expressed_in");
+      const XMLElement* upm = a->FirstChildElement("use_parent_model_frame");
+      const bool model_frame = (in && std::string(in) == "__model__") ||
+                               (upm && upm->GetText() && (std::string(upm->GetText()) == "true" || std::string(upm->GetText()) == "1"));
+      if (in && !model_frame && std::string(in) != name)
+        throw InputError(at(x), what + " <xyz expressed_in=\"" + in + "\">: only the joint frame and __model__ are read");
+      if (model_frame) out = X_WJ.R.transpose() * out;  // the model frame is the root link's, the world's at zero
+      if (out.norm() < 1e-12) throw InputError(at(x), what + " has a zero <" + tag + ">");
+      return out;
+    };
+    if (auto a = axis("axis", Vec3::UnitZ())) j.axis = *a;
+    else if (j.type != JointType::Fixed && j.type != JointType::Spherical) j.axis = Vec3::UnitZ();  // SDF's default axis
+    j.axis2 = axis("axis2", Vec3::UnitY());
+    if (j.type == JointType::Universal && !j.axis2)
+      throw InputError(at(e), "universal " + what + " needs an <axis2> element (its second axis)");
+    spec.loops.push_back(std::move(j));
+  }
+
+  // A ROS <transmission> that drives several joints from shared actuators (differential, four-bar
+  // transmissions) couples them; loopsim does not read it, and says so.
+  void warn_coupling_transmission(const XMLElement* e) const {
+    std::vector<std::string> joints;
+    for (const XMLElement* j = e->FirstChildElement("joint"); j; j = j->NextSiblingElement("joint"))
+      if (const char* n = j->Attribute("name"); n && std::find(joints.begin(), joints.end(), n) == joints.end()) joints.push_back(n);
+    if (joints.size() < 2) return;
+    std::string list;
+    for (size_t k = 0; k < joints.size(); ++k) list += (k ? (k + 1 == joints.size() ? "' and '" : "', '") : "'") + joints[k];
+    const XMLElement* type = e->FirstChildElement("type");
+    const std::string tname = type && type->GetText() ? std::string(" (") + type->GetText() + ")" : "";
+    diag_.warn(at(e), "<transmission> '" + attr_or(e, "name", "") + "'" + tname + " couples joints " + list +
+                          "': not read, the joints move independently here (write the coupling as <mimic> or <coupling>)");
+  }
+
+  std::map<std::string, Transform> zero_pose_;
+
+  void read_extensions(const XMLElement* robot, RobotSpec& spec) {
     for (const XMLElement* e = robot->FirstChildElement(); e; e = e->NextSiblingElement()) {
       const std::string tag = e->Name();
-      if (tag == "loop" || tag == "constraint") {
+      if (tag == "constraint" && attr_or(e, "type", "") == "rolling") {
+        read_rolling(e, spec);
+      } else if (tag == "constraint" && (e->FirstChildElement("parent") || e->FirstChildElement("child"))) {
+        read_urdfdom_constraint(e, spec);
+      } else if (tag == "joint" && is_second_parent(e)) {
+        read_second_parent(e, spec);
+      } else if (tag == "gazebo") {
+        for (const XMLElement* g = e->FirstChildElement("joint"); g; g = g->NextSiblingElement("joint")) read_gazebo_joint(g, spec);
+      } else if (tag == "transmission") {
+        warn_coupling_transmission(e);
+      } else if (tag == "loop" || tag == "constraint") {
         // Canonical <loop>, and the URDF+ draft <constraint type="position"> (point coincidence).
         JointSpec j;
         if (tag == "constraint") {
@@ -602,7 +848,9 @@ class Reader {
           j.where = at(e);
           j.name = required(e, "name", "<constraint>");
           if (type != "position")
-            throw InputError(at(e), "<constraint> '" + j.name + "' has unknown type '" + type + "' (only type=\"position\" is known)");
+            throw InputError(at(e), "<constraint> '" + j.name + "' has unknown type '" + type +
+                                        "' (with <predecessor>/<successor>: type=\"position\" (a point coincidence) or \"rolling\" "
+                                        "(a transmission, with <ratio>); with <parent>/<child>: revolute, prismatic, universal or spherical)");
           j.type = JointType::Spherical;
         } else {
           j = loop_record(e, tag, nullptr);
@@ -758,9 +1006,14 @@ RobotSpec parse_urdf_file(const std::string& path, const UrdfOptions& options, D
 
 Model load_model(const std::string& path, const UrdfOptions& options, Diagnostics& diagnostics) {
   RobotSpec spec = parse_urdf_file(path, options, diagnostics);
+  warn_unread_sidecars(path, options.loops_file, diagnostics);
+  if (!options.loops_file.empty()) apply_loops_sidecar(options.loops_file, spec, diagnostics);
+  if (options.base == BaseMode::Floating) make_base_floating(spec, diagnostics);
   Model model = build_model(spec, diagnostics);
   if (options.strict && !diagnostics.warnings.empty()) {
-    const auto& w = diagnostics.warnings.front();
+    // The first warning becomes the error; the others stay warnings, printed before it.
+    const Diagnostic w = diagnostics.warnings.front();
+    diagnostics.warnings.erase(diagnostics.warnings.begin());
     throw InputError(w.where, w.message + " (an error with --strict)");
   }
   return model;

@@ -12,6 +12,14 @@
 //   <loop_constraint>         URDF+ draft: <parent link/> <child link/> <parent_origin/> <child_origin/>
 //   <drake:ball_constraint>   Drake: body_A/body_B names and p_AP/p_BQ points
 //   <coupling name>           URDF+: <predecessor link/> <successor link/> <ratio value/>
+//   <constraint type="rolling">   older URDF+ spelling of <coupling> (predecessor, successor, ratio)
+//   <constraint name type>    proposed urdfdom element: <parent link/> <parent_origin/> <parent_axis/>
+//                             <child link/> <child_origin/> <child_axis/> (universal: the second axis)
+//   <gazebo><joint name type> Gazebo/SDF: <parent>L</parent> <child>L</child> <pose>x y z r p y</pose>
+//                             (the joint frame in the child link's frame), <axis><xyz/></axis>
+//   a second parent joint     a <joint> whose child already has a parent: read as a loop, with a warning
+//   loops sidecar (YAML)      "Extended URDF": closed_loop frame pairs, type 6d/3d, name_mot,
+//                             joint_name/joint_type (read when given: UrdfOptions::loops_file)
 //
 // No header of loopsim's includes urdfdom or tinyxml2 but urdf.cpp.
 #pragma once
@@ -25,11 +33,32 @@
 
 namespace loopsim {
 
+enum class BaseMode { Fixed, Floating };
+
 struct UrdfOptions {
   std::vector<std::string> package_path;  // searched before the environment's package path
   bool strict = false;                    // warnings are errors
-  bool resolve_meshes = true;             // a mesh file that does not exist is an error
+  bool resolve_meshes = true;             // look mesh files up (a missing one is a warning, or an
+                                          // error with missing_mesh_is_error)
+  bool missing_mesh_is_error = false;     // set when the meshes are needed (rendering)
+  std::string loops_file;                 // an "Extended URDF" sidecar (YAML/JSON) to read
+  BaseMode base = BaseMode::Fixed;        // the root link welded to the ground, or free (a
+                                          // floating joint from the world to the root link)
 };
+
+// The Extended URDF sidecar applied to a spec read from a URDF: its closed_loop frame pairs become
+// loops (spelling "sidecar"), its joint_name/joint_type replace tree joints' types, its name_mot
+// must name joints. Throws InputError at the sidecar's line.
+void apply_loops_sidecar(const std::string& path, RobotSpec& spec, Diagnostics& diagnostics);
+
+// Files beside `urdf_path` that look like loop sidecars (the URDF's stem with .yaml/.yml/.json and
+// no scene 'model' key, or any YAML/JSON with a top-level 'closed_loop' key) and were not given:
+// a warning each, naming the file.
+void warn_unread_sidecars(const std::string& urdf_path, const std::string& given, Diagnostics& diagnostics);
+
+// A floating base: a world link and a floating joint 'floating_base' to the root link (nothing
+// when the root is already called 'world', with a warning).
+void make_base_floating(RobotSpec& spec, Diagnostics& diagnostics);
 
 // Throws InputError ("FILE:LINE: error: ...") for bad input; warnings go to `diagnostics`.
 RobotSpec parse_urdf_file(const std::string& path, const UrdfOptions& options, Diagnostics& diagnostics);

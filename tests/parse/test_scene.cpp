@@ -29,11 +29,20 @@ const std::string kModel = "model: m.urdf\n";
 const std::string kSolverKeys =
     "method, integrator, linear, tolerance, step, max_step, projection_tolerance, max_projection_iterations, "
     "projection_stall_factor, baumgarte_alpha, baumgarte_beta";
-const std::string kSceneKeys = "model, duration, gravity, initial, effects, loads, vehicle, tires, steering, speed_control, aero, equilibrium, reference, solver, outputs, render";
+const std::string kSceneKeys = "model, loops, base, duration, gravity, initial, effects, loads, vehicle, tires, steering, speed_control, aero, equilibrium, reference, solver, outputs, render";
 const std::string kEffects = "gravity, springs, dampers, joint_damping, antiroll, bumpstops, tires, steering, speed_control, aero";
 
 // ---------------------------------------------------------------------------------------------
 // Reading
+
+TEST(Scene, BaseAndLoopSidecar) {
+  const Scene fixed = parse_scene_string(kModel, "/d/t.yaml", "/d");
+  EXPECT_FALSE(fixed.floating_base);  // the default: the root link welded to the ground
+  EXPECT_TRUE(fixed.loops.empty());
+  const Scene s = parse_scene_string(kModel + "base: floating\nloops: robot.yaml\n", "/d/t.yaml", "/d");
+  EXPECT_TRUE(s.floating_base);
+  EXPECT_EQ(s.loops, "/d/robot.yaml");  // relative to the scene, like the model
+}
 
 TEST(Scene, FullFileFillsEveryField) {
   const std::string file = test::data("scenes/full.yaml");
@@ -186,6 +195,8 @@ const std::vector<ErrorCase> kErrorCases = {
     {"MissingModel", "# scene\nduration: 2\n", 2, "missing key 'model' (the URDF file to simulate)"},
     {"EmptyModel", "model:\nduration: 2\n", 1, "'model' must be a file path, not empty"},
     // keys
+    {"BaseNeitherFixedNorFloating", kModel + "base: loose\n", 2, "unknown base 'loose' in 'base' (known: fixed, floating)"},
+    {"LoopsNotAPath", kModel + "loops: [a, b]\n", 2, "'loops' must be a file path (an Extended URDF loop sidecar), not a list"},
     {"UnknownKey", kModel + "duraton: 2\n", 2, "unknown key 'duraton' (known: " + kSceneKeys + ")"},
     {"UnknownSolverKey", kModel + "solver:\n  method: lp\n  tolerence: 1e-6\n", 4,
      "unknown key 'solver.tolerence' (known: " + kSolverKeys + ")"},

@@ -1,6 +1,8 @@
 // Bad input: one InputError "FILE:LINE: error: ..." naming the element, never a crash.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "test_util.hpp"
 
 namespace loopsim {
@@ -11,6 +13,7 @@ struct BadCase {
   std::string xml;
   std::string line_marker;  // text on the line the error must point at
   std::string message;      // expected part of the message
+  bool meshes_needed = false;
 };
 
 std::string two_links(const std::string& joint_and_more) {
@@ -36,15 +39,45 @@ std::vector<BadCase> cases() {
       {"UnknownLinkInLoop",
        two_links(kJointA + kJointB + "  <loop name=\"l\" type=\"spherical\">\n<predecessor link=\"b\"/>\n<successor link=\"knuckle_fl\"/>\n</loop>\n"),
        "knuckle_fl", "loop 'l' <successor> names unknown link 'knuckle_fl'"},
-      {"TwoParents",
-       two_links(kJointA + kJointB + "  <joint name=\"jc\" type=\"continuous\"><parent link=\"base\"/><child link=\"b\"/></joint>\n"),
-       "name=\"jc\"", "link 'b' has two parents: joint 'jb' (line 7) and joint 'jc'; a link can have only one parent joint, close the loop with a <loop> element instead"},
       {"UnknownJointType",
        two_links("  <joint name=\"ja\" type=\"hinge\"><parent link=\"base\"/><child link=\"a\"/></joint>\n" + kJointB), "hinge",
        "joint 'ja' has unknown type 'hinge'"},
       {"ExtensionTypeOnTreeJoint",
        two_links("  <joint name=\"ja\" type=\"spherical\"><parent link=\"base\"/><child link=\"a\"/></joint>\n" + kJointB),
        "spherical", "write it as a <loop type=\"spherical\"> element"},
+      {"TwoParentsOneFloating",
+       two_links(kJointA + kJointB + "  <joint name=\"jc\" type=\"floating\"><parent link=\"base\"/><child link=\"b\"/></joint>\n"),
+       "name=\"jc\"", "link 'b' has two parents: joint 'jb' (line 7) and floating joint 'jc', which constrains nothing"},
+      {"RollingWithoutRatio",
+       two_links(kJointA + kJointB + "  <constraint name=\"g\" type=\"rolling\"><predecessor link=\"a\"/><successor link=\"b\"/></constraint>\n"),
+       "name=\"g\"", "<constraint type=\"rolling\"> 'g' needs a <ratio> element"},
+      {"UnknownConstraintType",
+       two_links(kJointA + kJointB + "  <constraint name=\"c\" type=\"weld\"><predecessor link=\"b\"/><successor link=\"base\"/></constraint>\n"),
+       "name=\"c\"", "<constraint> 'c' has unknown type 'weld' (with <predecessor>/<successor>: type=\"position\""},
+      {"UrdfdomConstraintUnknownType",
+       two_links(kJointA + kJointB + "  <constraint name=\"c\" type=\"screw_joint\"><parent link=\"b\"/><child link=\"base\"/></constraint>\n"),
+       "name=\"c\"", "<constraint> 'c' has unknown type 'screw_joint'"},
+      {"UrdfdomUniversalWithoutChildAxis",
+       two_links(kJointA + kJointB + "  <constraint name=\"u\" type=\"universal\"><parent link=\"b\"/><parent_axis xyz=\"0 0 1\"/><child link=\"base\"/></constraint>\n"),
+       "name=\"u\"", "universal <constraint> 'u' needs a <child_axis> element"},
+      {"UrdfdomConstraintUnknownLink",
+       two_links(kJointA + kJointB + "  <constraint name=\"c\" type=\"spherical\"><parent link=\"b\"/>\n<child link=\"ghost\"/></constraint>\n"),
+       "ghost", "<constraint> 'c' <child> names unknown link 'ghost'"},
+      {"GazeboJointUnknownLink",
+       two_links(kJointA + kJointB + "  <gazebo><joint name=\"g\" type=\"revolute\"><parent>b</parent>\n<child>ghost</child></joint></gazebo>\n"),
+       "ghost", "<gazebo> <joint> 'g' names unknown link 'ghost'"},
+      {"GazeboJointWithoutChild",
+       two_links(kJointA + kJointB + "  <gazebo><joint name=\"g\" type=\"revolute\"><parent>b</parent></joint></gazebo>\n"),
+       "name=\"g\"", "<gazebo> <joint> 'g' needs a <child> element"},
+      {"GazeboPoseRelativeToAnotherFrame",
+       two_links(kJointA + kJointB + "  <gazebo><joint name=\"g\" type=\"revolute\"><parent>b</parent><child>base</child>\n<pose relative_to=\"a\">0 0 0 0 0 0</pose></joint></gazebo>\n"),
+       "relative_to", "only poses in the child link's frame are read"},
+      {"GazeboPoseFiveNumbers",
+       two_links(kJointA + kJointB + "  <gazebo><joint name=\"g\" type=\"revolute\"><parent>b</parent><child>base</child>\n<pose>0 0 0 0 0</pose></joint></gazebo>\n"),
+       "<pose>", "<pose> must be 6 finite numbers, not '0 0 0 0 0'"},
+      {"MissingMeshWhenNeeded",
+       test::robot("  <link name=\"base\">\n<visual><geometry>\n<mesh filename=\"meshes/nothing.stl\"/></geometry></visual></link>\n"),
+       "nothing.stl", "link 'base': mesh file 'meshes/nothing.stl' does not exist", true},
       {"UnknownLoopType",
        two_links(kJointA + kJointB + "  <loop name=\"l\" type=\"screw\"><predecessor link=\"b\"/><successor link=\"base\"/></loop>\n"),
        "screw", "loop 'l' has unknown type 'screw'"},
@@ -68,21 +101,12 @@ std::vector<BadCase> cases() {
       {"InertiaNotPositiveDefinite",
        test::robot("  <link name=\"base\"/>\n  <link name=\"a\"><inertial><mass value=\"1\"/>\n<inertia ixx=\"1\" ixy=\"2\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>\n" + kJointA),
        "ixy=\"2\"", "link 'a' has an inertia that is not positive definite"},
-      {"InertiaTriangleInequality",
-       test::robot("  <link name=\"base\"/>\n  <link name=\"a\"><inertial><mass value=\"1\"/>\n<inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"3\"/></inertial></link>\n" + kJointA),
-       "izz=\"3\"", "violates the triangle inequality"},
       {"ZeroAxisOnJoint",
        two_links("  <joint name=\"ja\" type=\"revolute\"><parent link=\"base\"/><child link=\"a\"/>\n<axis xyz=\"0 0 0\"/><limit lower=\"0\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>\n" + kJointB),
        "<axis xyz=\"0 0 0\"/>", "joint 'ja' has a zero <axis>"},
       {"ZeroAxisOnLoop",
        two_links(kJointA + kJointB + "  <loop name=\"l\" type=\"revolute\"><predecessor link=\"b\"/><successor link=\"base\"/>\n<axis xyz=\"0 0 0\"/></loop>\n"),
        "<axis xyz=\"0 0 0\"/>", "loop 'l' has a zero <axis>"},
-      {"MissingMesh",
-       test::robot("  <link name=\"base\">\n<visual><geometry>\n<mesh filename=\"meshes/nothing.stl\"/></geometry></visual></link>\n"),
-       "nothing.stl", "link 'base': mesh file 'meshes/nothing.stl' does not exist"},
-      {"MissingPackageMesh",
-       test::robot("  <link name=\"base\">\n<collision><geometry>\n<mesh filename=\"package://nopkg/x.dae\"/></geometry></collision></link>\n"),
-       "nopkg", "mesh file 'package://nopkg/x.dae' does not exist"},
       {"MalformedNumber",
        two_links(kJointA + kJointB + "  <loop name=\"l\" type=\"spherical\"><predecessor link=\"b\">\n<origin xyz=\"1 two 3\"/></predecessor><successor link=\"base\"/></loop>\n"),
        "two", "attribute 'xyz' of <origin> must be 3 finite numbers"},
@@ -121,7 +145,9 @@ TEST_P(BadInput, ThrowsOneLineErrorAtTheElement) {
   const BadCase& c = GetParam();
   Diagnostics d;
   try {
-    test::build(c.xml, d);
+    UrdfOptions o;
+    o.missing_mesh_is_error = c.meshes_needed;
+    build_model(test::parse(c.xml, d, o), d);
     FAIL() << "no error for " << c.name;
   } catch (const InputError& e) {
     const std::string what = e.what();
@@ -134,6 +160,67 @@ TEST_P(BadInput, ThrowsOneLineErrorAtTheElement) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Urdf, BadInput, ::testing::ValuesIn(cases()),
+                         [](const auto& info) { return info.param.name; });
+
+// Closures loopsim does not read, and data it repairs: one warning each at the element, and with
+// --strict the same text as the error.
+std::vector<BadCase> warning_cases() {
+  return {
+      {"GazeboJointOfUnreadType",
+       two_links(kJointA + kJointB + "  <gazebo>\n<joint name=\"g\" type=\"gearbox\"><parent>b</parent><child>base</child></joint></gazebo>\n"),
+       "gearbox", "<gazebo> <joint> 'g' has type 'gearbox', which loopsim does not read"},
+      {"UrdfdomConstraintOfTypeLink",
+       two_links(kJointA + kJointB + "  <constraint name=\"rod\" type=\"link\"><parent link=\"b\"/><child link=\"base\"/></constraint>\n"),
+       "name=\"rod\"", "<constraint> 'rod' has type 'link'"},
+      {"SecondParent",
+       two_links(kJointA + kJointB + "  <joint name=\"jc\" type=\"continuous\"><parent link=\"base\"/><child link=\"b\"/></joint>\n"),
+       "name=\"jc\"", "link 'b' is the child of two joints, 'jb' (line 7) and 'jc'; URDF allows one parent: joint 'jc' is read as a loop closure"},
+      {"TransmissionCouplingJoints",
+       two_links(kJointA + kJointB + "  <transmission name=\"diff\"><joint name=\"ja\"/><joint name=\"jb\"/></transmission>\n"),
+       "name=\"diff\"", "<transmission> 'diff' couples joints 'ja' and 'jb': not read"},
+      {"InertiaTriangleInequalityRepaired",
+       test::robot("  <link name=\"base\"/>\n  <link name=\"a\"><inertial><mass value=\"1\"/>\n<inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"3\"/></inertial></link>\n" + kJointA),
+       "izz=\"3\"", "violates the triangle inequality J1 + J2 >= J3 (principal moments 1, 1, 3 kg·m², by 33.33 % of J3): repaired to 1.5, 1.5, 3"},
+      {"MasslessLinkGivenAFloor",
+       two_links(kJointA + kJointB + "  <link name=\"c\"/>\n" + "  <joint name=\"jc\" type=\"continuous\"><parent link=\"b\"/><child link=\"c\"/></joint>\n"),
+       "<link name=\"c\"/>", "link 'c' moves (joint 'jc') but has zero mass: given 0.001 kg"},
+      {"MissingMesh",
+       test::robot("  <link name=\"base\">\n<visual><geometry>\n<mesh filename=\"meshes/nothing.stl\"/></geometry></visual></link>\n"),
+       "nothing.stl", "link 'base': mesh file 'meshes/nothing.stl' does not exist"},
+      {"MissingPackageMesh",
+       test::robot("  <link name=\"base\">\n<collision><geometry>\n<mesh filename=\"package://nopkg/x.dae\"/></geometry></collision></link>\n"),
+       "nopkg", "mesh file 'package://nopkg/x.dae' does not exist"},
+  };
+}
+
+class WarnedInput : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(WarnedInput, WarnsOnceAtTheElementAndStrictMakesItTheError) {
+  const BadCase& c = GetParam();
+  Diagnostics d;
+  test::build(c.xml, d);
+  ASSERT_EQ(d.warnings.size(), 1u);
+  EXPECT_EQ(d.warnings[0].where.line, test::line_of(c.xml, c.line_marker)) << d.warnings[0].str();
+  EXPECT_NE(d.warnings[0].message.find(c.message), std::string::npos) << d.warnings[0].str();
+  const auto dir = test::fresh_dir("warned_" + c.name);
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "m.urdf") << c.xml;
+  UrdfOptions strict;
+  strict.strict = true;
+  Diagnostics d2;
+  try {
+    load_model((dir / "m.urdf").string(), strict, d2);
+    ADD_FAILURE() << "no error with --strict";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.where().line, test::line_of(c.xml, c.line_marker));
+    EXPECT_NE(std::string(e.what()).find(c.message), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("(an error with --strict)"), std::string::npos);
+    EXPECT_TRUE(d2.warnings.empty());  // the warning became the error, not both
+  }
+  std::filesystem::remove_all(dir);
+}
+
+INSTANTIATE_TEST_SUITE_P(Urdf, WarnedInput, ::testing::ValuesIn(warning_cases()),
                          [](const auto& info) { return info.param.name; });
 
 TEST(BadInputFile, MissingFileNamesTheFile) {

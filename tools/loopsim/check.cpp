@@ -1,4 +1,5 @@
-// loopsim check MODEL.urdf [--json] [--strict] [--package-path DIR]...
+// loopsim check MODEL.urdf [--json] [--strict] [--package-path DIR]... [--loops SIDECAR]
+//                          [--fixed-base | --floating-base]
 // The model as the paper's Table 1 shows it, plus what a user needs to trust it: Grübler's count
 // against the rank of Φ_q, singularity of the zero pose, and every redundant row by name.
 #include <iomanip>
@@ -20,7 +21,25 @@ struct Options {
   bool json = false;
   bool strict = false;
   std::vector<std::string> package_path;
+  std::string loops;
+  bool floating_base = false, fixed_base = false;
 };
+
+// Where each loop closure came from: the element (spelling) and its line.
+std::string spelling_label(const Joint& j) {
+  static const std::map<std::string, std::string> names{
+      {"loop", "<loop>"},
+      {"loop_joint", "<loop_joint> (legacy Drake / Isaac Sim / Dojo)"},
+      {"constraint", "<constraint type=\"position\"> (URDF+)"},
+      {"loop_constraint", "<loop_constraint> (URDF+ draft)"},
+      {"drake:ball_constraint", "<drake:ball_constraint> (Drake)"},
+      {"urdfdom constraint", "<constraint> with <parent>/<child> (urdfdom proposal)"},
+      {"gazebo joint", "<gazebo><joint> (Gazebo/SDF)"},
+      {"second parent joint", "<joint> giving its child a second parent"},
+      {"Extended URDF sidecar", "closed_loop in the Extended URDF sidecar"}};
+  const auto it = names.find(j.spelling);
+  return it == names.end() ? j.spelling : it->second;
+}
 
 struct TypeCount {
   int count = 0, rows_each = 0, loops = 0;
@@ -60,6 +79,8 @@ int run(const Options& o) {
   UrdfOptions uo;
   uo.strict = o.strict;
   uo.package_path = o.package_path;
+  uo.loops_file = o.loops;
+  uo.base = o.floating_base ? BaseMode::Floating : BaseMode::Fixed;
   Model model;
   MobilityReport rep;
   try {
@@ -72,6 +93,14 @@ int run(const Options& o) {
   }
   for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";
   const auto types = by_type(model);
+  // The base: with --floating-base a floating joint from a world link to the file's root link.
+  std::string root_name = model.links[model.root_link].name;
+  bool floating = false;
+  for (const JointSpec& t : model.tree_joints)
+    if (t.spelling == "floating base") {
+      floating = true;
+      root_name = t.child;
+    }
 
   if (o.json) {
     nlohmann::ordered_json j;
@@ -97,6 +126,16 @@ int run(const Options& o) {
     for (const auto& [name, c] : types)
       ct[name] = {{"count", c.count}, {"loops", c.loops}, {"rows_each", c.rows_each}, {"rows", c.count * c.rows_each}};
     j["merged_fixed_joints"] = model.merged.size();
+    j["base"] = floating ? "floating" : "fixed";
+    j["root_link"] = root_name;
+    auto& loops = j["loops"] = nlohmann::ordered_json::array();
+    for (const Joint& l : model.joints)
+      if (l.is_loop)
+        loops.push_back({{"name", l.name}, {"type", std::string(to_string(l.type))}, {"spelling", l.spelling},
+                         {"file", l.where.file}, {"line", l.where.line}});
+    auto& couplings = j["couplings"] = nlohmann::ordered_json::array();
+    for (const Coupling& c : model.couplings)
+      couplings.push_back({{"name", c.name}, {"spelling", c.spelling}, {"line", c.where.line}});
     j["force_elements"] = {{"spring_dampers", model.spring_dampers.size()},
                            {"bump_stops", model.bump_stops.size()},
                            {"antiroll_bars", model.antiroll_bars.size()},
@@ -138,6 +177,20 @@ int run(const Options& o) {
   for (const auto& [what, count] : elements)
     if (count) listed += (listed.empty() ? "" : ", ") + std::to_string(count) + " " + what;
   if (!listed.empty()) out << "Force elements: " << listed << "\n";
+  bool any_loop = false;
+  for (const Joint& l : model.joints) any_loop |= l.is_loop;
+  if (any_loop || !model.couplings.empty()) {
+    out << "Closures read\n";
+    for (const Joint& l : model.joints)
+      if (l.is_loop)
+        line("loop '" + l.name + "' (" + std::string(to_string(l.type)) + ")", spelling_label(l) + ", " + l.where.prefix());
+    for (const Coupling& c : model.couplings)
+      line(c.spelling + " '" + c.name + "'", c.where.prefix());
+  }
+  if (floating)
+    out << "Base: floating (root link '" << root_name << "' free: 6 coordinates, 0 rows; --fixed-base welds it)\n";
+  else
+    out << "Base: fixed (root link '" << root_name << "' welded to the ground; --floating-base frees it)\n";
   out << "D.O.F. (Gruebler) = " << rep.ngc << " - " << rep.ncn << " = " << rep.dof_grubler << "\n";
   out << "D.O.F. (rank of Phi_q) = " << rep.ngc << " - " << rep.rank << " = " << rep.dof_rank << "\n";
   if (!rep.closed_at_zero)
@@ -163,7 +216,11 @@ std::function<int()> add_check(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("check", "Print the model's bodies, constraint rows and degrees of freedom (like Table 1 of the paper)");
   cmd->add_option("model", opts->model, "URDF file (with loop-closing elements)")->required();
   cmd->add_flag("--json", opts->json, "Print the report as a JSON object");
-  cmd->add_flag("--strict", opts->strict, "Treat warnings (unknown elements and attributes) as errors");
+  cmd->add_flag("--strict", opts->strict, "Treat warnings (unknown elements, unread closures, repaired inertias and masses, missing meshes) as errors");
+  cmd->add_option("--loops", opts->loops, "An Extended URDF loop sidecar (YAML/JSON with closed_loop, type, name_mot) to read with the URDF");
+  auto* floating = cmd->add_flag("--floating-base", opts->floating_base, "The root link is free (a floating joint to the world)");
+  auto* fixed = cmd->add_flag("--fixed-base", opts->fixed_base, "The root link is welded to the ground (the default)");
+  floating->excludes(fixed);
   cmd->add_option("--package-path", opts->package_path, "Folder searched for package:// resources (repeatable)");
   return [opts] { return run(*opts); };
 }

@@ -59,7 +59,15 @@ void FrameWriter::encode_loop() {
 
 void FrameWriter::frame(double t, const std::vector<Transform>& X_WL, double channel) {
   const Vec3 followed = follow_link_ >= 0 ? X_WL[follow_link_].p : Vec3::Zero();
-  renderer_->draw(render::build_scene(model_, X_WL), render::camera_at(settings_, t, followed));
+  const std::vector<render::DrawItem> items = render::build_scene(model_, X_WL);
+  if (settings_.mode == render::FrameSettings::CameraMode::Fixed && !settings_.camera_placed && count_ == 0 && !items.empty()) {
+    // No camera given: frame the model as it is in the first frame, and keep that camera.
+    const auto [lo, hi] = render::bounding_box(items);
+    settings_.camera = render::frame_box(settings_.camera, lo, hi,
+                                         static_cast<double>(settings_.options.width) / settings_.options.height);
+    settings_.camera_placed = true;
+  }
+  renderer_->draw(items, render::camera_at(settings_, t, followed));
   render::Image image = renderer_->read();
   char text[96];
   const int scale = std::max(1, settings_.options.height / 240);

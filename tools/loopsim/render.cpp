@@ -75,7 +75,7 @@ int run(const Options& o) {
   try {
     const Scene scene = parse_scene_file((dir / "scene.yaml").string(), sets);
     Diagnostics diag;
-    const Model model = load_model(scene.model, UrdfOptions{o.package_path, false, true}, diag);
+    const Model model = load_model(scene.model, scene_model_options(scene, o.package_path), diag);
     const render::FrameSettings settings = render::frame_settings(scene.render, scene.file);
     const Table bodies = read_csv(dir / "bodies.csv");
     // Columns of each link (x, y, z, qw, qx, qy, qz), or -1 for ground links (poses from the model).

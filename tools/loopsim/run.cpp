@@ -95,7 +95,7 @@ int run(const Options& o) {
   State state;
   try {
     scene = std::make_unique<Scene>(parse_scene_file(o.scene, o.sets));
-    model = std::make_unique<Model>(load_model(scene->model, UrdfOptions{o.package_path, false, true}, diag));
+    model = std::make_unique<Model>(load_model(scene->model, scene_model_options(*scene, o.package_path), diag));
     for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";
     sim = std::make_unique<Simulation>(*model, *scene);
     state = sim->initial_state();
