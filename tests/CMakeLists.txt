@@ -33,6 +33,6 @@ loopsim_add_test(test_render render/test_draw_list.cpp render/test_renderer.cpp 
 target_link_libraries(test_render PRIVATE loopsim::render)
 loopsim_add_test(test_plot render/test_plot.cpp)
 target_link_libraries(test_plot PRIVATE loopsim::render)
-loopsim_add_test(test_cli cli/test_check.cpp cli/test_run.cpp cli/test_sweep.cpp)
+loopsim_add_test(test_cli cli/test_check.cpp cli/test_run.cpp cli/test_sweep.cpp cli/test_closures_cli.cpp)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_cli loopsim)
