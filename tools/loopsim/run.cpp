@@ -97,9 +97,11 @@ int run(const Options& o) {
     scene = std::make_unique<Scene>(parse_scene_file(o.scene, o.sets));
     model = std::make_unique<Model>(load_model(scene->model, scene_model_options(*scene, o.package_path), diag));
     for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";
+    diag.warnings.clear();  // printed
     sim = std::make_unique<Simulation>(*model, *scene);
     state = sim->initial_state();
   } catch (const InputError& e) {
+    for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";  // the model's, before its error
     std::cerr << e.what() << "\n";
     return kExitBadInput;
   }
