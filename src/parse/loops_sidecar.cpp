@@ -140,6 +140,13 @@ void warn_unread_sidecars(const std::string& urdf_path, const std::string& given
     if (!it->is_regular_file(e2) || it->file_size(e2) > (1u << 20)) continue;
     if (!given.empty() && fs::weakly_canonical(p, e2) == given_abs) continue;
     const bool same_stem = p.stem() == urdf.stem();
+    // A folder of results beside the model is not parsed: only files with the stem, or whose
+    // first 64 kB mention closed_loop.
+    std::ifstream in(p, std::ios::binary);
+    std::string head(64 * 1024, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    head.resize(static_cast<size_t>(in.gcount()));
+    if (!same_stem && head.find("closed_loop") == std::string::npos) continue;
     YAML::Node root;
     try {
       root = YAML::LoadFile(p.string());

@@ -323,6 +323,16 @@ TEST(LoopSidecar, FileWithTheStemWarnsButASceneDoesNot) {
     std::filesystem::remove_all(f.dir);
   }
   {
+    // Another name, but a closed_loop key: warned too; an unrelated YAML is not.
+    const auto f = sidecar_files("sidecar_other", "closed_loop: [['closedloop_A', 'closedloop_B']]\ntype: ['3d']\n", "loops_v2.yaml");
+    std::ofstream(f.dir / "results.yaml") << "rows: [1, 2, 3]\n";
+    Diagnostics d;
+    load_model(f.urdf.string(), {}, d);
+    ASSERT_EQ(d.warnings.size(), 1u);
+    EXPECT_EQ(d.warnings[0].where.file, f.yaml.string());
+    std::filesystem::remove_all(f.dir);
+  }
+  {
     const auto f = sidecar_files("sidecar_scene", "model: robot.urdf\nduration: 1\n");
     Diagnostics d;
     load_model(f.urdf.string(), {}, d);
