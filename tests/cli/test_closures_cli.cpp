@@ -91,23 +91,34 @@ TEST(CheckClosures, SidecarBesideTheUrdfWarnsUntilGiven) {
   fs::remove_all(dir);
 }
 
-TEST(RunClosures, GazeboFourBarStaysOnTheManifold) {
-  const fs::path dir = test::fresh_dir("run_gazebo");
-  write(dir, "gz.urdf", four_bar(kGazeboClosure));
-  const fs::path scene = write(dir, "gz_scene.yaml",
-                               "model: gz.urdf\nduration: 1.0\ngravity: [0, -9.81, 0]\neffects: [gravity]\n"
-                               "solver: {method: mlp, integrator: dopri5, tolerance: 1.0e-8, projection_tolerance: 1.0e-10}\n"
-                               "outputs: {every: 0.1, joints: all}\n");
-  const CliRun r = run_cli("run " + scene.string() + " --out " + (dir / "out").string() + " --quiet");
-  ASSERT_EQ(r.status, 0) << r.err;
-  const auto s = nlohmann::json::parse(test::read_text(dir / "out" / "summary.json"));
-  EXPECT_EQ(s["status"], "ok");
-  EXPECT_EQ(s["dof"], 1);
-  // π after every projection is below the scene's projection tolerance (plus the rounding floor
-  // of a few 1e-16 m over 20 rows, far below it).
-  EXPECT_LE(s["max_position_violation"].get<double>(), 1e-10);
-  EXPECT_LE(s["max_velocity_violation"].get<double>(), 1e-10);
-  fs::remove_all(dir);
+TEST(RunClosures, EachSpellingRunsOnTheManifold) {
+  const std::pair<std::string, std::string> files[] = {
+      {"gazebo", four_bar(kGazeboClosure)},
+      {"urdfdom", four_bar(R"(  <constraint name="close" type="revolute"><parent link="coupler"/><parent_origin xyz="3 3 0"/>
+    <parent_axis xyz="0 0 1"/><child link="rocker"/><child_origin xyz="0 4 0"/></constraint>
+)")},
+      {"second_parent", four_bar("  <joint name=\"tip\" type=\"fixed\"><parent link=\"rocker\"/><child link=\"rocker_tip\"/><origin xyz=\"0 4 0\"/></joint>\n"
+                                 "  <joint name=\"close\" type=\"continuous\"><parent link=\"coupler\"/><child link=\"rocker_tip\"/><origin xyz=\"3 3 0\"/><axis xyz=\"0 0 1\"/></joint>\n",
+                                 "  <link name=\"rocker_tip\"/>\n")}};
+  for (const auto& [name, xml] : files) {
+    SCOPED_TRACE(name);
+    const fs::path dir = test::fresh_dir("run_" + name);
+    write(dir, "gz.urdf", xml);
+    const fs::path scene = write(dir, "gz_scene.yaml",
+                                 "model: gz.urdf\nduration: 1.0\ngravity: [0, -9.81, 0]\neffects: [gravity]\n"
+                                 "solver: {method: mlp, integrator: dopri5, tolerance: 1.0e-8, projection_tolerance: 1.0e-10}\n"
+                                 "outputs: {every: 0.1, joints: all}\n");
+    const CliRun r = run_cli("run " + scene.string() + " --out " + (dir / "out").string() + " --quiet");
+    ASSERT_EQ(r.status, 0) << r.err;
+    const auto s = nlohmann::json::parse(test::read_text(dir / "out" / "summary.json"));
+    EXPECT_EQ(s["status"], "ok");
+    EXPECT_EQ(s["dof"], 1);
+    // π after every projection is below the scene's projection tolerance (plus the rounding floor
+    // of a few 1e-16 m over 20 rows, far below it).
+    EXPECT_LE(s["max_position_violation"].get<double>(), 1e-10);
+    EXPECT_LE(s["max_velocity_violation"].get<double>(), 1e-10);
+    fs::remove_all(dir);
+  }
 }
 
 TEST(RunClosures, SceneLoopsKeyAndFloatingBase) {

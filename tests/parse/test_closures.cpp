@@ -313,6 +313,18 @@ TEST(LoopSidecar, UnknownMotorIsAWarning) {
   std::filesystem::remove_all(f.dir);
 }
 
+TEST(LoopSidecar, UnknownKeyIsAWarning) {
+  const auto f = sidecar_files("sidecar_key", "closed_loop: [['closedloop_A', 'closedloop_B']]\ntype: ['3d']\nclosed_loops_extra: 1\n");
+  Diagnostics d;
+  UrdfOptions o;
+  o.loops_file = f.yaml.string();
+  load_model(f.urdf.string(), o, d);
+  ASSERT_EQ(d.warnings.size(), 1u);
+  EXPECT_EQ(d.warnings[0].where.line, 3);
+  EXPECT_NE(d.warnings[0].message.find("unknown key 'closed_loops_extra' in the loop sidecar is ignored"), std::string::npos);
+  std::filesystem::remove_all(f.dir);
+}
+
 TEST(LoopSidecar, FileWithTheStemWarnsButASceneDoesNot) {
   {
     const auto f = sidecar_files("sidecar_stem", "loops: something\n");
@@ -426,6 +438,15 @@ TEST(FloatingBase, FreesTheRootLinkWithSixCoordinates) {
   EXPECT_EQ(analyze_mobility(fixed).dof_rank, 1);
   EXPECT_EQ(analyze_mobility(floating).dof_rank, 7);
   EXPECT_EQ(floating.links[floating.root_link].name, "world");
+  // A root called 'world' is the world: it stays fixed, and the report says so.
+  std::ofstream(path) << test::robot("  <link name=\"world\"/>\n" + test::massive_link("a") +
+                                     "  <joint name=\"ja\" type=\"continuous\"><parent link=\"world\"/><child link=\"a\"/><axis xyz=\"0 0 1\"/></joint>\n");
+  Diagnostics dw;
+  const Model world = load_model(path.string(), o, dw);
+  EXPECT_EQ(world.nb(), 1);
+  ASSERT_EQ(dw.warnings.size(), 1u);
+  EXPECT_EQ(dw.warnings[0].where.line, 3);
+  EXPECT_NE(dw.warnings[0].message.find("the root link is called 'world', the world itself: the base stays fixed"), std::string::npos);
   std::filesystem::remove_all(dir);
 }
 
