@@ -146,6 +146,29 @@ TEST(RunClosures, SceneLoopsKeyAndFloatingBase) {
   fs::remove_all(dir);
 }
 
+// The example five-bar in the Extended URDF layout (models/examples/five_bar/): two DOF with its
+// sidecar, the open tree's four (and a warning) without it; its scene conserves energy.
+TEST(RunClosures, ExtendedUrdfFiveBarExample) {
+  const std::string urdf = test::models("examples/five_bar/robot.urdf"), yaml = test::models("examples/five_bar/robot.yaml");
+  const CliRun with = run_cli("check --json --strict --loops " + yaml + " " + urdf);
+  ASSERT_EQ(with.status, 0) << with.err;
+  EXPECT_EQ(nlohmann::json::parse(with.out)["dof_rank"], 2);
+  const CliRun without = run_cli("check --json " + urdf);
+  EXPECT_EQ(nlohmann::json::parse(without.out)["dof_rank"], 4);
+  EXPECT_NE(without.err.find("robot.yaml:1: warning: 'robot.yaml' beside robot.urdf has closed_loop keys"), std::string::npos) << without.err;
+  const fs::path dir = test::fresh_dir("run_five_bar");
+  const CliRun r = run_cli("run " + test::models("examples/five_bar.yaml") + " --out " + dir.string() + " --quiet");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  const auto s = nlohmann::json::parse(test::read_text(dir / "summary.json"));
+  EXPECT_EQ(s["dof"], 2);
+  EXPECT_LE(s["max_position_violation"].get<double>(), 1e-10);
+  // Gravity only: the energy moves by the integrator's error (dopri5 at 1e-8 over ~150 steps:
+  // ~1e-6 J of 27 J); a loop frame in the wrong place would exchange O(1) J with the closure.
+  EXPECT_LT(s["max_energy_drift"].get<double>(), 1e-4);
+  fs::remove_all(dir);
+}
+
 TEST(RunClosures, MissingMeshIsAWarningWithoutRendering) {
   const fs::path dir = test::fresh_dir("run_nomesh");
   write(dir, "m.urdf", test::robot("  <link name=\"base\"/>\n  <link name=\"arm\"><inertial><mass value=\"1\"/>"

@@ -156,7 +156,7 @@ int run(const Options& o) {
 
   std::ostringstream out;
   auto line = [&](const std::string& left, const std::string& right) {
-    out << "  " << std::left << std::setw(34) << left << right << "\n";
+    out << "  " << std::left << std::setw(34) << left << (left.size() >= 34 ? "  " : "") << right << "\n";
   };
   out << "model '" << model.name << "' (" << model.file << ")\n";
   out << "Bodies\n";
