@@ -41,8 +41,8 @@ std::string fmt(double x) {
 // errors; a singular tensor (some principal moment zero, as planar models write it) is a warning.
 // A tensor that violates the triangle inequality (J1 + J2 ≥ J3 for principal moments; published
 // models do, by a few per cent) is repaired with a warning: the two smaller moments are raised by
-// half the deficit each, J1' + J2' = J3 — the least change of the trace that makes the tensor
-// one a body can have (a flat one), about the same principal axes.
+// half the deficit each, J1' + J2' = J3 (the boundary: a flat body), about the same principal
+// axes; the largest moment, which the data are surest of, is kept.
 void check_inertial(LinkSpec& link, Diagnostics& diagnostics) {
   InertialSpec& in = *link.inertial;
   if (!std::isfinite(in.mass)) throw InputError(in.where, "link '" + link.name + "' has a mass that is not a finite number");
