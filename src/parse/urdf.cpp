@@ -836,6 +836,13 @@ class Reader {
         read_second_parent(e, spec);
       } else if (tag == "gazebo") {
         for (const XMLElement* g = e->FirstChildElement("joint"); g; g = g->NextSiblingElement("joint")) read_gazebo_joint(g, spec);
+        for (const XMLElement* g = e->FirstChildElement("plugin"); g; g = g->NextSiblingElement("plugin")) {
+          // A Gazebo plugin that closes loops at run time (closed_loop_plugin and the like).
+          const std::string id = attr_or(g, "name", "") + " " + attr_or(g, "filename", "");
+          if (id.find("closed_loop") != std::string::npos || id.find("closedloop") != std::string::npos)
+            diag_.warn(at(g), "<gazebo> <plugin> '" + attr_or(g, "name", "") + "' (" + attr_or(g, "filename", "") +
+                                  ") closes loops in Gazebo at run time: not read, its loops stay open here (write them as <loop> elements)");
+        }
       } else if (tag == "transmission") {
         warn_coupling_transmission(e);
       } else if (tag == "loop" || tag == "constraint") {
