@@ -60,6 +60,9 @@ void apply_loops_sidecar(const std::string& path, RobotSpec& spec, Diagnostics& 
   const YAML::Node root = load(path);
   if (!root.IsMap()) throw InputError({path, line_of(root)}, "a loop sidecar must be a map with 'closed_loop' and 'type'");
   static const std::set<std::string> known{"closed_loop", "type", "name_mot", "joint_name", "joint_type"};
+  if (!root["closed_loop"] && !root["joint_name"])
+    throw InputError({path, line_of(root)}, std::string("the loop sidecar has no 'closed_loop' (or 'joint_name') key") +
+                                                (root["model"] ? ": it is a scene (give it to loopsim run, and the sidecar to --loops)" : ""));
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
     if (!known.count(key))
