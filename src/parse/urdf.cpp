@@ -6,6 +6,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -205,11 +206,20 @@ class Reader {
     ++it->second.count;
   }
 
+  // An unknown element whose name says it closes a loop (or couples joints) is named as such.
+  static std::string closure_hint(const std::string& tag) {
+    std::string t = tag;
+    for (char& c : t) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    for (const char* word : {"loop", "constraint", "closure", "closed", "bushing", "coupl"})
+      if (t.find(word) != std::string::npos) return ": it looks like a loop closure or coupling, which is not read (the loop stays open)";
+    return "";
+  }
+
   void check_schema(const XMLElement* e, const std::string& parent) {
     const std::string tag = e->Name();
     const ElementSchema* s = find_schema(parent, tag);
     if (!s) {
-      note_unknown(parent + ">" + tag, e->GetLineNum(), "unknown element <" + tag + "> in <" + parent + "> is ignored");
+      note_unknown(parent + ">" + tag, e->GetLineNum(), "unknown element <" + tag + "> in <" + parent + "> is ignored" + closure_hint(tag));
       return;
     }
     if (s->opaque) return;
@@ -225,7 +235,7 @@ class Reader {
     for (const XMLElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) {
       if (!s->children.count(c->Name())) {
         note_unknown(tag + ">" + c->Name(), c->GetLineNum(),
-                     std::string("unknown element <") + c->Name() + "> in <" + tag + "> is ignored");
+                     std::string("unknown element <") + c->Name() + "> in <" + tag + "> is ignored" + closure_hint(c->Name()));
         continue;
       }
       check_schema(c, tag);
