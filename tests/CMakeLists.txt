@@ -13,7 +13,8 @@ function(loopsim_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-loopsim_add_test(test_parse parse/test_urdf_spellings.cpp parse/test_urdf_errors.cpp parse/test_resource_path.cpp)
+loopsim_add_test(test_parse parse/test_urdf_spellings.cpp parse/test_urdf_errors.cpp parse/test_resource_path.cpp
+  parse/test_closures.cpp)
 loopsim_add_test(test_scene parse/test_scene.cpp)
 loopsim_add_test(test_integrators solver/test_integrators.cpp)
 loopsim_add_test(test_model model/test_merge.cpp model/test_rows.cpp)
@@ -32,7 +33,7 @@ loopsim_add_test(test_render render/test_draw_list.cpp render/test_renderer.cpp 
 target_link_libraries(test_render PRIVATE loopsim::render)
 loopsim_add_test(test_plot render/test_plot.cpp)
 target_link_libraries(test_plot PRIVATE loopsim::render)
-loopsim_add_test(test_cli cli/test_check.cpp cli/test_run.cpp cli/test_sweep.cpp)
+loopsim_add_test(test_cli cli/test_check.cpp cli/test_run.cpp cli/test_sweep.cpp cli/test_closures_cli.cpp)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_cli loopsim)
 loopsim_add_test(test_robustness cli/test_robustness.cpp)

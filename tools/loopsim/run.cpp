@@ -115,8 +115,9 @@ int run(const Options& o) {
   State state;
   try {
     scene = std::make_unique<Scene>(parse_scene_file(o.scene, o.sets));
-    model = std::make_unique<Model>(load_model(scene->model, UrdfOptions{o.package_path, false, true}, diag));
+    model = std::make_unique<Model>(load_model(scene->model, scene_model_options(*scene, o.package_path), diag));
     for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";
+    diag.warnings.clear();  // printed
     sim = std::make_unique<Simulation>(*model, *scene);
     if (scene->render.enabled) {
       // The frames a scene implies are bounded like its steps and rows (scene.hpp, LimitSettings).
@@ -133,6 +134,7 @@ int run(const Options& o) {
     }
     state = sim->initial_state();
   } catch (const InputError& e) {
+    for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";  // the model's, before its error
     std::cerr << e.what() << "\n";
     return kExitBadInput;
   }
