@@ -77,7 +77,7 @@ MobilityReport analyze_mobility(const Model& model, const MobilityOptions& optio
   rep.ngc = model.ngc();
   rep.ncn = model.ncn();
   rep.dof_grubler = rep.ngc - rep.ncn;
-  VecX q = forward_kinematics(model);
+  VecX q = forward_kinematics(model, options.pose);
   {
     ConstraintWorkspace ws(model);
     VecX phi;
@@ -89,7 +89,8 @@ MobilityReport analyze_mobility(const Model& model, const MobilityOptions& optio
     const int row = rep.assembly.worst_row;
     const int owner = model.row_owner_joint[row];
     const SourceLocation where = owner >= 0 ? model.joints[owner].where : model.couplings[-owner - 1].where;
-    throw InputError(where, "the mechanism cannot be assembled from its zero pose: " + model.row_labels[row] +
+    throw InputError(where, std::string("the mechanism cannot be assembled from its ") +
+                                (options.pose.empty() ? "zero pose" : "given pose") + ": " + model.row_labels[row] +
                                 " stays violated by " + fmt(rep.assembly.residual) + " after " +
                                 std::to_string(rep.assembly.iterations) + " damped Newton steps");
   }

@@ -12,6 +12,9 @@
 // loops, then couplings) and calling a row redundant when it lies in the span of those before it.
 #pragma once
 
+#include <map>
+#include <string>
+
 #include <string>
 #include <vector>
 
@@ -21,6 +24,8 @@
 namespace loopsim {
 
 struct MobilityOptions {
+  // The starting pose of assembly: tree joint values (rad or m) by name, the others at zero.
+  std::map<std::string, double> pose;
   int samples = 4;              // assembled poses near the zero pose
   double perturbation = 0.1;    // rad, and ×L metres, per coordinate
   double rank_tolerance = 1e-8; // a row is redundant when its squared distance from the span of

@@ -1,6 +1,7 @@
 // `loopsim check` end to end: the report, its JSON keys, and the exit codes of bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -84,6 +85,24 @@ TEST(Check, MissingFileAndStrictMode) {
   EXPECT_TRUE(strict.out.empty());
   EXPECT_NE(strict.err.find(":3: error: unknown element <sensor>"), std::string::npos) << strict.err;
   std::filesystem::remove(path);
+}
+
+// --pose JOINT=VALUE starts assembly from given tree joint values: the four-bar from a crank angle
+// of 0.3 rad (its loops open by 0.34 m there) assembles to the same DOF and says where it started;
+// a name that is not a tree joint, or a value that is not a number, is one line at --pose.
+TEST(Check, PoseStartsAssemblyFromGivenJointValues) {
+  const std::string model = test::models("benchmarks/four_bar_2.urdf");
+  const CliRun ok = run_cli("check " + model + " --pose A0=0.3");
+  EXPECT_EQ(ok.status, 0) << ok.err;
+  EXPECT_NE(ok.out.find("D.O.F. (rank of Phi_q) = 30 - 29 = 1"), std::string::npos) << ok.out;
+  EXPECT_NE(ok.out.find("the given (--pose) pose violates the loops by"), std::string::npos) << ok.out;
+  for (const char* bad : {"Q=0.3", "A0=abc", "A0", "A0=nan"}) {
+    const CliRun r = run_cli("check " + model + " --pose " + bad);
+    EXPECT_EQ(r.status, 2) << bad;
+    EXPECT_TRUE(r.out.empty()) << bad << ": " << r.out;
+    EXPECT_EQ(r.err.rfind("--pose:0: error: ", 0), 0u) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
 }
 
 }  // namespace

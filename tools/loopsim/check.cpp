@@ -5,6 +5,8 @@
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <cmath>
+#include <charconv>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -23,6 +25,7 @@ struct Options {
   std::vector<std::string> package_path;
   std::string loops;
   bool floating_base = false, fixed_base = false;
+  std::vector<std::string> pose;  // JOINT=VALUE
 };
 
 // Where each loop closure came from: the element (spelling) and its line.
@@ -85,7 +88,20 @@ int run(const Options& o) {
   MobilityReport rep;
   try {
     model = load_model(o.model, uo, diag);
-    rep = analyze_mobility(model);
+    MobilityOptions mo;
+    for (const std::string& item : o.pose) {
+      const auto eq = item.find('=');
+      double value = 0.0;
+      const char* first = eq == std::string::npos ? nullptr : item.data() + eq + 1;
+      const auto [end, ec] = first ? std::from_chars(first, item.data() + item.size(), value) : std::from_chars_result{nullptr, std::errc::invalid_argument};
+      if (!first || ec != std::errc() || end != item.data() + item.size() || !std::isfinite(value))
+        throw InputError(SourceLocation{"--pose", 0}, "'" + item + "' is not JOINT=VALUE with a finite number (rad or m)");
+      const std::string name = item.substr(0, eq);
+      if (model.find_tree_joint(name) < 0)
+        throw InputError(SourceLocation{"--pose", 0}, "'" + name + "' is not a tree joint of " + o.model);
+      mo.pose[name] = value;
+    }
+    rep = analyze_mobility(model, mo);
   } catch (const InputError& e) {
     for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";
     std::cerr << e.what() << "\n";
@@ -206,10 +222,10 @@ int run(const Options& o) {
   out << "D.O.F. (Gruebler) = " << rep.ngc << " - " << rep.ncn << " = " << rep.dof_grubler << "\n";
   out << "D.O.F. (rank of Phi_q) = " << rep.ngc << " - " << rep.rank << " = " << rep.dof_rank << "\n";
   if (!rep.closed_at_zero)
-    out << "  the zero pose violates the loops by " << rep.zero_pose_residual << "; assembled in "
+    out << "  the " << (o.pose.empty() ? "zero" : "given (--pose)") << " pose violates the loops by " << rep.zero_pose_residual << "; assembled in "
         << rep.assembly.iterations << " damped Newton steps (residual " << rep.assembly.residual << ")\n";
   if (rep.singular_at_zero)
-    out << "  the assembled zero pose is singular: rank " << rep.rank_at_zero << ", D.O.F. " << rep.dof_at_zero
+    out << "  the assembled " << (o.pose.empty() ? "zero" : "given") << " pose is singular: rank " << rep.rank_at_zero << ", D.O.F. " << rep.dof_at_zero
         << " there; the generic rank " << rep.rank << " was found at nearby assembled poses\n";
   if (rep.redundant_rows.empty()) {
     out << "Redundant rows: none\n";
@@ -233,6 +249,7 @@ std::function<int()> add_check(CLI::App& app) {
   cmd->add_option("model", opts->model, "URDF file (with loop-closing elements)")->required();
   cmd->add_flag("--json", opts->json, "Print the report as a JSON object");
   cmd->add_flag("--strict", opts->strict, "Treat warnings (unknown elements, unread closures, repaired inertias and masses, missing meshes) as errors");
+  cmd->add_option("--pose", opts->pose, "Start assembly from this tree joint value, JOINT=VALUE in rad or m (repeatable; others at zero)");
   cmd->add_option("--loops", opts->loops, "An Extended URDF loop sidecar (YAML/JSON with closed_loop, type, name_mot) to read with the URDF");
   auto* floating = cmd->add_flag("--floating-base", opts->floating_base, "The root link is free (a floating joint to the world)");
   auto* fixed = cmd->add_flag("--fixed-base", opts->fixed_base, "The root link is welded to the ground (the default)");
