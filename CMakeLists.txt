@@ -15,9 +15,20 @@ option(LOOPSIM_BUILD_BENCHMARKS "Build the Google Benchmark executables (tools/b
 set(LOOPSIM_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "Folder with the paper, external URDF files and reference data (tests that need it are skipped when absent)")
 
+option(LOOPSIM_FUZZ "Build the libFuzzer targets (tests/fuzz; needs clang and LOOPSIM_SANITIZE)" OFF)
 if(LOOPSIM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # The code's own test for it (gcc defines __SANITIZE_ADDRESS__, clang does not).
+  add_compile_definitions(LOOPSIM_SANITIZED)
+endif()
+if(LOOPSIM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT LOOPSIM_SANITIZE)
+    message(FATAL_ERROR "LOOPSIM_FUZZ needs clang++ (Debian 'clang' and 'libfuzzer-14-dev') and LOOPSIM_SANITIZE=ON")
+  endif()
+  # Coverage instrumentation on the code the fuzz targets explore (src/CMakeLists.txt: the
+  # readers, the model builder, assembly and rank), not on the whole suite, whose numeric tests it
+  # would slow; the fuzz executables add libFuzzer's main (tests/fuzz/CMakeLists.txt).
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
 

@@ -8,7 +8,7 @@
 // the process ends, after OSMesaDestroyContext. Under AddressSanitizer that is reported as a leak
 // at exit and fails every program that renders; the records are Mesa's, so LeakSanitizer is told
 // to ignore leaks allocated inside libOSMesa (and only those).
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(LOOPSIM_SANITIZED)
 extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
 #endif
 

@@ -34,6 +34,12 @@ add_library(loopsim_core
   io/files.cpp
 )
 add_library(loopsim::core ALIAS loopsim_core)
+if(LOOPSIM_FUZZ)
+  set_source_files_properties(
+    model/joint_type.cpp model/model.cpp model/model_builder.cpp parse/resource_path.cpp parse/urdf.cpp
+    parse/loops_sidecar.cpp parse/scene_yaml.cpp solver/assembly.cpp solver/mobility.cpp solver/gram_rank.cpp
+    PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+endif()
 target_include_directories(loopsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(loopsim_core
   PUBLIC Eigen3::Eigen

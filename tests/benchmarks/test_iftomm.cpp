@@ -10,7 +10,7 @@
 // two to agree, so a wrong file cannot pass unnoticed.
 //
 // Runtime: the whole file ~9 s in Release on this machine (2 shared cores). Under the sanitizers
-// (-O1, ASan + UBSan; __SANITIZE_ADDRESS__) the pendulum's long run covers 200 s instead of
+// (-O1, ASan + UBSan; LOOPSIM_SANITIZED) the pendulum's long run covers 200 s instead of
 // 2000 s and the 40-window four-bar 4 s instead of 20 s, with the same bounds.
 #include <gtest/gtest.h>
 
@@ -33,7 +33,7 @@
 #include "sim/simulation.hpp"
 #include "test_util.hpp"
 
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(LOOPSIM_SANITIZED)
 constexpr bool kSanitized = true;
 #else
 constexpr bool kSanitized = false;
