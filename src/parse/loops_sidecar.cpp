@@ -13,10 +13,13 @@
 #include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
+#include "common/text.hpp"
 #include "parse/urdf.hpp"
 
 namespace loopsim {
@@ -32,6 +35,7 @@ YAML::Node load(const std::string& path) {
   if (!in) throw InputError({path, 0}, fs::exists(path) ? "cannot read the file" : "no such file");
   std::ostringstream text;
   text << in.rdbuf();
+  if (const auto [line, problem] = yaml_stream_problem(text.str()); line) throw InputError({path, line}, problem);
   try {
     return YAML::Load(text.str());
   } catch (const YAML::Exception& e) {
@@ -152,7 +156,10 @@ void warn_unread_sidecars(const std::string& urdf_path, const std::string& given
     if (!same_stem && head.find("closed_loop") == std::string::npos) continue;
     YAML::Node root;
     try {
-      root = YAML::LoadFile(p.string());
+      std::ifstream whole(p, std::ios::binary);
+      const std::string text((std::istreambuf_iterator<char>(whole)), std::istreambuf_iterator<char>());
+      if (yaml_stream_problem(text).first) throw std::runtime_error("not YAML");
+      root = YAML::Load(text);
     } catch (...) {
       if (same_stem)
         diagnostics.warn({p.string(), 0}, "'" + p.filename().string() + "' beside " + urdf.filename().string() +

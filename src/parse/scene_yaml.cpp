@@ -125,6 +125,7 @@ std::string yaml_text(const YAML::Node& node) {
 
 // The one document of the file, which must be a map.
 YAML::Node load_document(const std::string& yaml, const std::string& file) {
+  if (const auto [line, problem] = yaml_stream_problem(yaml); line) throw InputError({file, line}, problem);
   std::vector<YAML::Node> documents;
   try {
     documents = YAML::LoadAll(yaml);
@@ -188,6 +189,8 @@ void apply_override(YAML::Node root, const std::string& text, std::set<std::stri
   if (equals == std::string::npos) throw InputError(kOverrideLocation, quote(text) + " is not of the form KEY=VALUE");
   const std::string key = text.substr(0, equals);
   YAML::Node value;
+  if (const auto [line, problem] = yaml_stream_problem(text.substr(equals + 1)); line)
+    throw InputError(kOverrideLocation, "the value of " + quote(key) + ": " + problem);
   try {
     value = YAML::Load(text.substr(equals + 1));
   } catch (const YAML::ParserException& e) {

@@ -368,5 +368,33 @@ TEST(SceneOverride, Errors) {
             "t.yaml:3: error: duplicate key 'duration' (first at line 2)");
 }
 
+// Found by tests/fuzz/fuzz_scene: yaml-cpp 0.7 loops without end, allocating gigabytes, on a
+// document whose first token is ',' (`,a: b` hung `loopsim run`). A plain scalar cannot begin with
+// a flow indicator (YAML 1.2 §7.3.3), and no ASCII control but tab, LF and CR may appear (§5.1):
+// both are one line at their line, before yaml-cpp sees the text.
+TEST(SceneError, ControlCharactersAreRefusedBeforeYamlCppSeesThem) {
+  const std::string hang(",osed_loop8 [['closedloop_A', 'closedloop_B']]\ntype: ['3d']\nname_mot: ['omt1'\x0b\0\0\0ot2']\n", 87);
+  const std::string msg = "is not allowed in YAML (YAML 1.2, section 5.1: only tab, line feed and carriage return)";
+  const std::string comma = "a line cannot begin with ',' outside [...] or {...} (a flow indicator; YAML 1.2, section 7.3.3)";
+  EXPECT_EQ(error_of(hang), "t.yaml:1: error: " + comma);
+  EXPECT_EQ(error_of(kModel + hang.substr(hang.find("name_mot"))), "t.yaml:2: error: the control character \\x0b " + msg);
+  EXPECT_EQ(error_of(kModel + "duration: 1\x7f\n"), "t.yaml:2: error: the control character \\x7f " + msg);
+  EXPECT_EQ(error_of(kModel, {std::string("duration=[1\x01]")}),
+            "--set:0: error: the value of 'duration': the control character \\x01 " + msg);
+  // Tabs and CR LF line ends are fine.
+  EXPECT_EQ(error_of(kModel + "duration:\t2\r\n"), "");
+  EXPECT_EQ(error_of(",a: b\n"), "t.yaml:1: error: " + comma);
+  EXPECT_EQ(error_of("# a comment\n\n  ,osed_: se']\n"), "t.yaml:3: error: " + comma);
+  EXPECT_EQ(error_of(kModel + "---\n,x\n"), "t.yaml:3: error: " + comma);
+  EXPECT_EQ(error_of(kModel, {"duration=,1"}), "--set:0: error: the value of 'duration': " + comma);
+  EXPECT_EQ(error_of(" a: b\n, d\n"), "t.yaml:2: error: " + comma);
+  // A comma elsewhere is yaml-cpp's to judge (part of a scalar, a separator in a flow collection,
+  // also at the start of a continuation line inside one, in quotes, in a comment).
+  EXPECT_NE(error_of(kModel + "x,a: b\n").find("unknown key 'x,a'"), std::string::npos);
+  EXPECT_EQ(error_of(kModel + "gravity: [0\n  , 0, -9.81]\n"), "");
+  EXPECT_EQ(error_of(kModel + "# a comment\n# , and more\nduration: 2 # , here too\n"), "");
+  EXPECT_EQ(error_of(kModel + "outputs: {points: {'a [b': {link: l, xyz: [0, 0, 0]}}\n  , every: 0.01}\n"), "");
+}
+
 }  // namespace
 }  // namespace loopsim
