@@ -203,25 +203,28 @@ TEST(HardCases, UnassemblableLoopNamesTheWorstConstraint) {
   }
 }
 
+// The scene's initial state closes every loop to assembly's own tolerance, min(1e-12, projection
+// tolerance) per row (max norm; metre-sized rows have a rounding floor far below it), and the run
+// from there keeps π within the projection tolerance after every step.
+void expect_assembles_and_runs(const Model& m, const Scene& s) {
+  Simulation sim(m, s);
+  State st = sim.initial_state();
+  ConstraintWorkspace ws(m);
+  VecX phi;
+  evaluate_constraints(m, st.q, ws, phi, nullptr);
+  EXPECT_LE(phi.cwiseAbs().maxCoeff(), 1e-12);
+  const RunResult r = sim.run(st, {});
+  ASSERT_TRUE(r.ok) << r.failure;
+  EXPECT_LE(r.stats.max_position_violation, 1.01 * s.solver.projection_tolerance);
+}
+
 // Starting far from the manifold: Drake's four-bar is a straight line at its zero pose (loops
 // open by metres). Assembly must close it; the run that follows keeps π within tolerance.
 TEST(HardCases, FarFromTheManifoldAssemblesAndRuns) {
   LOOPSIM_REQUIRE_SHARED("external-urdf/drake_four_bar_loop_joint.urdf");
   Diagnostics d;
   const Model m = load_model(test::shared_dir() + "/external-urdf/drake_four_bar_loop_joint.urdf", {}, d);
-  Scene s = base_scene(1.0);
-  s.gravity = Vec3(0, 0, -9.81);
-  Simulation sim(m, s);
-  State st = sim.initial_state();
-  ConstraintWorkspace ws(m);
-  VecX phi;
-  evaluate_constraints(m, st.q, ws, phi, nullptr);
-  // Assembly closes to its own tolerance, min(1e-12, projection tolerance) per row (max norm).
-  EXPECT_LE(phi.cwiseAbs().maxCoeff(), 1e-12);
-  const RunResult r = sim.run(st, {});
-  ASSERT_TRUE(r.ok) << r.failure;
-  // Positions enforce every row: π ≤ tolerance (+ a rounding floor far below it on metre-sized models).
-  EXPECT_LE(r.stats.max_position_violation, 1.01 * s.solver.projection_tolerance);
+  expect_assembles_and_runs(m, base_scene(1.0));
 }
 
 // A leg whose two long rods must swing into place: a crank on the ground at the origin carries two
@@ -248,17 +251,7 @@ TEST(HardCases, LegWithLongRodsSwingsIntoPlace) {
   const Model m = test::build(xml);
   Scene s = base_scene(0.5);
   s.gravity = Vec3(0, -9.81, 0);
-  Simulation sim(m, s);
-  State st = sim.initial_state();
-  ConstraintWorkspace ws(m);
-  VecX phi;
-  evaluate_constraints(m, st.q, ws, phi, nullptr);
-  // Assembly's own tolerance, min(1e-12, projection tolerance), per row; metre-sized rows have a
-  // rounding floor far below it.
-  EXPECT_LE(phi.cwiseAbs().maxCoeff(), 1e-12);
-  const RunResult r = sim.run(st, {});
-  ASSERT_TRUE(r.ok) << r.failure;
-  EXPECT_LE(r.stats.max_position_violation, 1.01 * s.solver.projection_tolerance);
+  expect_assembles_and_runs(m, s);
 }
 
 std::string pendulum_xml() {

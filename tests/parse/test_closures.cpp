@@ -3,6 +3,8 @@
 // repairs of published mass data, and the floating base — each on a small file in that spelling.
 #include <gtest/gtest.h>
 
+#include <tuple>
+
 #include <Eigen/Eigenvalues>
 #include <fstream>
 
@@ -302,28 +304,22 @@ TEST(LoopSidecar, BadSidecarsAreOneLineErrorsAtTheirLine) {
   }
 }
 
-TEST(LoopSidecar, UnknownMotorIsAWarning) {
-  const auto f = sidecar_files("sidecar_mot", "closed_loop: [['closedloop_A', 'closedloop_B']]\ntype: ['3d']\nname_mot: ['j1', 'motor_x']\n");
-  Diagnostics d;
-  UrdfOptions o;
-  o.loops_file = f.yaml.string();
-  load_model(f.urdf.string(), o, d);
-  ASSERT_EQ(d.warnings.size(), 1u);
-  EXPECT_EQ(d.warnings[0].where.line, 3);
-  EXPECT_NE(d.warnings[0].message.find("name_mot names 'motor_x'"), std::string::npos);
-  std::filesystem::remove_all(f.dir);
-}
-
-TEST(LoopSidecar, UnknownKeyIsAWarning) {
-  const auto f = sidecar_files("sidecar_key", "closed_loop: [['closedloop_A', 'closedloop_B']]\ntype: ['3d']\nclosed_loops_extra: 1\n");
-  Diagnostics d;
-  UrdfOptions o;
-  o.loops_file = f.yaml.string();
-  load_model(f.urdf.string(), o, d);
-  ASSERT_EQ(d.warnings.size(), 1u);
-  EXPECT_EQ(d.warnings[0].where.line, 3);
-  EXPECT_NE(d.warnings[0].message.find("unknown key 'closed_loops_extra' in the loop sidecar is ignored"), std::string::npos);
-  std::filesystem::remove_all(f.dir);
+// An unknown motor name and an unknown key are one warning each, at their line.
+TEST(LoopSidecar, UnknownMotorOrKeyIsAWarning) {
+  const std::string loop = "closed_loop: [['closedloop_A', 'closedloop_B']]\ntype: ['3d']\n";
+  for (const auto& [name, extra, message] :
+       {std::tuple{"sidecar_mot", "name_mot: ['j1', 'motor_x']\n", "name_mot names 'motor_x'"},
+        std::tuple{"sidecar_key", "closed_loops_extra: 1\n", "unknown key 'closed_loops_extra' in the loop sidecar is ignored"}}) {
+    const auto f = sidecar_files(name, loop + extra);
+    Diagnostics d;
+    UrdfOptions o;
+    o.loops_file = f.yaml.string();
+    load_model(f.urdf.string(), o, d);
+    ASSERT_EQ(d.warnings.size(), 1u) << name;
+    EXPECT_EQ(d.warnings[0].where.line, 3) << name;
+    EXPECT_NE(d.warnings[0].message.find(message), std::string::npos) << d.warnings[0].message;
+    std::filesystem::remove_all(f.dir);
+  }
 }
 
 TEST(LoopSidecar, FileWithTheStemWarnsButASceneDoesNot) {
