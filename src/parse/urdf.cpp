@@ -660,11 +660,17 @@ class Reader {
   // ----- the other closure spellings -----------------------------------------------------------
   // The older URDF+ transmission: q(successor's joint) = ratio · q(predecessor's joint) + offset.
   void read_rolling(const XMLElement* e, RobotSpec& spec) const {
+    read_coupling(e, "rolling", "<constraint type=\"rolling\">", spec);
+  }
+
+  // <coupling> and <constraint type="rolling">: <predecessor link>, <successor link>, <ratio value>,
+  // optional <offset value>.
+  void read_coupling(const XMLElement* e, const std::string& spelling, const std::string& element, RobotSpec& spec) const {
     CouplingSpec c;
-    c.spelling = "rolling";
+    c.spelling = spelling;
     c.where = at(e);
-    c.name = required(e, "name", "<constraint type=\"rolling\">");
-    const std::string what = "<constraint type=\"rolling\"> '" + c.name + "'";
+    c.name = required(e, "name", element);
+    const std::string what = (spelling == "coupling" ? std::string("coupling") : element) + " '" + c.name + "'";
     c.leader_link = link_attr(required_child(e, "predecessor", what), "link", what + " <predecessor>");
     c.follower_link = link_attr(required_child(e, "successor", what), "link", what + " <successor>");
     c.ratio = number(required_child(e, "ratio", what), "value", 1.0);
@@ -996,16 +1002,7 @@ class Reader {
         d.joint = required(e, "joint", "<driver> '" + d.name + "'");
         spec.drivers.push_back(d);
       } else if (tag == "coupling") {
-        CouplingSpec c;
-        c.spelling = "coupling";
-        c.where = at(e);
-        c.name = required(e, "name", "<coupling>");
-        const std::string what = "coupling '" + c.name + "'";
-        c.leader_link = link_attr(required_child(e, "predecessor", what), "link", what + " <predecessor>");
-        c.follower_link = link_attr(required_child(e, "successor", what), "link", what + " <successor>");
-        c.ratio = number(required_child(e, "ratio", what), "value", 1.0);
-        if (const XMLElement* o = e->FirstChildElement("offset")) c.offset = number(o, "value", 0.0);
-        spec.couplings.push_back(c);
+        read_coupling(e, "coupling", "<coupling>", spec);
       }
     }
   }
