@@ -8,6 +8,7 @@ add_library(loopsim_core
   parse/urdf.cpp
   parse/loops_sidecar.cpp
   parse/scene_yaml.cpp
+  parse/yaml_document.cpp
   dynamics/kinematics.cpp
   dynamics/constraints.cpp
   solver/assembly.cpp
@@ -37,7 +38,7 @@ add_library(loopsim::core ALIAS loopsim_core)
 if(LOOPSIM_FUZZ)
   set_source_files_properties(
     model/joint_type.cpp model/model.cpp model/model_builder.cpp parse/resource_path.cpp parse/urdf.cpp
-    parse/loops_sidecar.cpp parse/scene_yaml.cpp solver/assembly.cpp solver/mobility.cpp solver/gram_rank.cpp
+    parse/loops_sidecar.cpp parse/scene_yaml.cpp parse/yaml_document.cpp solver/assembly.cpp solver/mobility.cpp solver/gram_rank.cpp
     PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
 endif()
 target_include_directories(loopsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

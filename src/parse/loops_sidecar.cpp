@@ -20,6 +20,7 @@
 #include <stdexcept>
 
 #include "common/text.hpp"
+#include "parse/yaml_document.hpp"
 #include "parse/urdf.hpp"
 
 namespace loopsim {
@@ -35,12 +36,9 @@ YAML::Node load(const std::string& path) {
   if (!in) throw InputError({path, 0}, fs::exists(path) ? "cannot read the file" : "no such file");
   std::ostringstream text;
   text << in.rdbuf();
-  if (const auto [line, problem] = yaml_stream_problem(text.str()); line) throw InputError({path, line}, problem);
-  try {
-    return YAML::Load(text.str());
-  } catch (const YAML::Exception& e) {
-    throw InputError({path, e.mark.line >= 0 ? e.mark.line + 1 : 0}, "malformed YAML: " + e.msg);
-  }
+  YamlDocument doc = read_yaml_document(text.str());
+  if (!doc.problem.empty()) throw InputError({path, doc.line}, doc.problem);
+  return doc.root;
 }
 
 std::vector<std::pair<std::string, int>> strings(const YAML::Node& n, const std::string& path, const std::string& what) {
@@ -158,8 +156,9 @@ void warn_unread_sidecars(const std::string& urdf_path, const std::string& given
     try {
       std::ifstream whole(p, std::ios::binary);
       const std::string text((std::istreambuf_iterator<char>(whole)), std::istreambuf_iterator<char>());
-      if (yaml_stream_problem(text).first) throw std::runtime_error("not YAML");
-      root = YAML::Load(text);
+      YamlDocument doc = read_yaml_document(text);
+      if (!doc.problem.empty()) throw std::runtime_error(doc.problem);
+      root = doc.root;
     } catch (...) {
       if (same_stem)
         diagnostics.warn({p.string(), 0}, "'" + p.filename().string() + "' beside " + urdf.filename().string() +

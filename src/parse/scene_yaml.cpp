@@ -9,6 +9,7 @@
 
 #include "common/text.hpp"
 #include "io/files.hpp"
+#include "parse/yaml_document.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -125,20 +126,11 @@ std::string yaml_text(const YAML::Node& node) {
 
 // The one document of the file, which must be a map.
 YAML::Node load_document(const std::string& yaml, const std::string& file) {
-  if (const auto [line, problem] = yaml_stream_problem(yaml); line) throw InputError({file, line}, problem);
-  std::vector<YAML::Node> documents;
-  try {
-    documents = YAML::LoadAll(yaml);
-  } catch (const YAML::ParserException& e) {
-    throw InputError({file, e.mark.line + 1}, "YAML syntax: " + e.msg);
-  }
-  if (documents.empty() || documents.front().IsNull())
-    throw InputError({file, documents.empty() ? 0 : line_of(documents.front())},
-                     "the scene is empty; it needs at least a 'model' key");
-  if (documents.size() > 1)
-    throw InputError({file, line_of(documents[1])},
-                     "the file holds " + std::to_string(documents.size()) + " YAML documents; a scene is one");
-  const YAML::Node& root = documents.front();
+  YamlDocument doc = read_yaml_document(yaml);
+  if (!doc.problem.empty()) throw InputError({file, doc.line}, doc.problem);
+  if (doc.root.IsNull())
+    throw InputError({file, doc.root.IsDefined() ? line_of(doc.root) : 0}, "the scene is empty; it needs at least a 'model' key");
+  const YAML::Node& root = doc.root;
   if (!root.IsMap())
     throw InputError({file, line_of(root)},
                      "the scene must be a map of keys (" + join(kSceneKeys) + "), not " + describe(root));
@@ -188,14 +180,9 @@ void apply_override(YAML::Node root, const std::string& text, std::set<std::stri
   const auto equals = text.find('=');
   if (equals == std::string::npos) throw InputError(kOverrideLocation, quote(text) + " is not of the form KEY=VALUE");
   const std::string key = text.substr(0, equals);
-  YAML::Node value;
-  if (const auto [line, problem] = yaml_stream_problem(text.substr(equals + 1)); line)
-    throw InputError(kOverrideLocation, "the value of " + quote(key) + ": " + problem);
-  try {
-    value = YAML::Load(text.substr(equals + 1));
-  } catch (const YAML::ParserException& e) {
-    throw InputError(kOverrideLocation, "YAML syntax in the value of " + quote(key) + ": " + e.msg);
-  }
+  const YamlDocument doc = read_yaml_document(text.substr(equals + 1));
+  if (!doc.problem.empty()) throw InputError(kOverrideLocation, "the value of " + quote(key) + ": " + doc.problem);
+  YAML::Node value = doc.root;
 
   Keys segments;
   std::stringstream split(key);

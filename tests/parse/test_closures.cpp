@@ -281,7 +281,7 @@ TEST(LoopSidecar, BadSidecarsAreOneLineErrorsAtTheirLine) {
       {"closed_loop: [['closedloop_A', 'closedloop_B']]\ntype:\n  - 4d\n", "closed_loop type '4d' is neither 6d", 3},
       {"closed_loop: [['closedloop_A', 'closedloop_B']]\n", "needs a 'type' list", 1},
       {"closed_loop: [['closedloop_A']]\ntype: ['3d']\n", "must be a pair of frame names", 1},
-      {"closed_loop: [[\n", "malformed YAML", 2},
+      {"closed_loop: [[\n", "YAML syntax", 2},
       {"joint_name: ['j2']\njoint_type: ['HELICAL']\n", "joint_type 'HELICAL' is not read", 2},
       {"model: robot.urdf\nduration: 1\n", "the loop sidecar has no 'closed_loop' (or 'joint_name') key: it is a scene", 1},
   };

@@ -190,7 +190,7 @@ const std::vector<ErrorCase> kErrorCases = {
     {"SyntaxBadIndent", kModel + "duration: 1\n  gravity: 2\n", 3, "YAML syntax: illegal map value"},
     {"Empty", "", 0, "the scene is empty; it needs at least a 'model' key"},
     {"OnlyComments", "# nothing\n", 0, "the scene is empty; it needs at least a 'model' key"},
-    {"TwoDocuments", kModel + "---\nduration: 1\n", 3, "the file holds 2 YAML documents; a scene is one"},
+    {"TwoDocuments", kModel + "---\nduration: 1\n", 2, "a second YAML document begins here; the file must hold one"},
     {"RootNotAMap", "- a\n- b\n", 1, "the scene must be a map of keys (" + kSceneKeys + "), not a list"},
     {"MissingModel", "# scene\nduration: 2\n", 2, "missing key 'model' (the URDF file to simulate)"},
     {"EmptyModel", "model:\nduration: 2\n", 1, "'model' must be a file path, not empty"},
@@ -352,7 +352,7 @@ TEST(SceneOverride, Errors) {
       {"duration.x=1", "unknown key 'duration.x' ('duration' has no keys)"},
       {"solver.=1", "unknown key 'solver.' (known: " + kSolverKeys + ")"},
       {"duration", "'duration' is not of the form KEY=VALUE"},
-      {"solver.tolerance=[1,", "YAML syntax in the value of 'solver.tolerance': end of sequence flow not found"},
+      {"solver.tolerance=[1,", "the value of 'solver.tolerance': YAML syntax: end of sequence flow not found"},
       // overridden values are validated as usual, and reported at --set
       {"duration=abc", "'duration' must be a positive number, not 'abc'"},
       {"solver.method=foo", "unknown method 'foo' in 'solver.method' (known: mlp, lp, baumgarte, none)"},
@@ -368,26 +368,34 @@ TEST(SceneOverride, Errors) {
             "t.yaml:3: error: duplicate key 'duration' (first at line 2)");
 }
 
-// Found by tests/fuzz/fuzz_scene: yaml-cpp 0.7 loops without end, allocating gigabytes, on a
-// document whose first token is ',' (`,a: b` hung `loopsim run`). A plain scalar cannot begin with
-// a flow indicator (YAML 1.2 §7.3.3), and no ASCII control but tab, LF and CR may appear (§5.1):
-// both are one line at their line, before yaml-cpp sees the text.
-TEST(SceneError, ControlCharactersAreRefusedBeforeYamlCppSeesThem) {
+// Found by tests/fuzz/fuzz_scene: yaml-cpp 0.7's LoadAll loops without end, allocating gigabytes,
+// on a token that no node can begin with (`,a: b` hung `loopsim run`; so did a NUL in a comment).
+// Each is now one line at its line: a second parse that makes no progress is the syntax error it
+// is (parse/yaml_document.hpp), and no ASCII control but tab, LF and CR may appear (YAML 1.2 §5.1),
+// comments and quoted scalars included.
+TEST(SceneError, TokensYamlCppCannotConsumeAndControlCharactersAreOneLineErrors) {
   const std::string hang(",osed_loop8 [['closedloop_A', 'closedloop_B']]\ntype: ['3d']\nname_mot: ['omt1'\x0b\0\0\0ot2']\n", 87);
   const std::string msg = "is not allowed in YAML (YAML 1.2, section 5.1: only tab, line feed and carriage return)";
-  const std::string comma = "a line cannot begin with ',' outside [...] or {...} (a flow indicator; YAML 1.2, section 7.3.3)";
-  EXPECT_EQ(error_of(hang), "t.yaml:1: error: " + comma);
-  EXPECT_EQ(error_of(kModel + hang.substr(hang.find("name_mot"))), "t.yaml:2: error: the control character \\x0b " + msg);
+  const auto stuck = [](char c, int column) {
+    return "YAML syntax: '" + std::string(1, c) + "' (column " + std::to_string(column) + ") cannot begin a value here";
+  };
+  EXPECT_EQ(error_of(hang), "t.yaml:3: error: the control character \\x0b " + msg) << "the whole text is checked first";
+  EXPECT_EQ(error_of(hang.substr(0, hang.find('\n') + 1)), "t.yaml:1: error: " + stuck(',', 1));
+  EXPECT_EQ(error_of(kModel + "# a comment with a NUL: " + std::string(1, '\0') + "\n"), "t.yaml:2: error: the control character \\x00 " + msg);
+  EXPECT_EQ(error_of(kModel + "duration: '1\x01'\n"), "t.yaml:2: error: the control character \\x01 " + msg);
   EXPECT_EQ(error_of(kModel + "duration: 1\x7f\n"), "t.yaml:2: error: the control character \\x7f " + msg);
   EXPECT_EQ(error_of(kModel, {std::string("duration=[1\x01]")}),
             "--set:0: error: the value of 'duration': the control character \\x01 " + msg);
   // Tabs and CR LF line ends are fine.
   EXPECT_EQ(error_of(kModel + "duration:\t2\r\n"), "");
-  EXPECT_EQ(error_of(",a: b\n"), "t.yaml:1: error: " + comma);
-  EXPECT_EQ(error_of("# a comment\n\n  ,osed_: se']\n"), "t.yaml:3: error: " + comma);
-  EXPECT_EQ(error_of(kModel + "---\n,x\n"), "t.yaml:3: error: " + comma);
-  EXPECT_EQ(error_of(kModel, {"duration=,1"}), "--set:0: error: the value of 'duration': " + comma);
-  EXPECT_EQ(error_of(" a: b\n, d\n"), "t.yaml:2: error: " + comma);
+  EXPECT_EQ(error_of(",a: b\n"), "t.yaml:1: error: " + stuck(',', 1));
+  EXPECT_EQ(error_of("# a comment\n\n  ,osed_: se']\n"), "t.yaml:3: error: " + stuck(',', 3));
+  EXPECT_EQ(error_of(" a: b\n, d\n"), "t.yaml:2: error: " + stuck(',', 1));
+  EXPECT_EQ(error_of(kModel + "]\n"), "t.yaml:2: error: YAML syntax: illegal flow end") << "yaml-cpp's own error";
+  EXPECT_EQ(error_of(kModel, {"duration=,1"}), "--set:0: error: the value of 'duration': " + stuck(',', 1));
+  // A second document, real or empty, is named at its start.
+  EXPECT_EQ(error_of(kModel + "---\n,x\n"), "t.yaml:3: error: " + stuck(',', 1)) << "after a first document";
+  EXPECT_EQ(error_of(kModel + "---\nduration: 1\n"), "t.yaml:2: error: a second YAML document begins here; the file must hold one");
   // A comma elsewhere is yaml-cpp's to judge (part of a scalar, a separator in a flow collection,
   // also at the start of a continuation line inside one, in quotes, in a comment).
   EXPECT_NE(error_of(kModel + "x,a: b\n").find("unknown key 'x,a'"), std::string::npos);
