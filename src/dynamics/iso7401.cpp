@@ -37,7 +37,11 @@ StepResponseMetrics step_response_metrics(const std::vector<double>& t, const st
     throw std::invalid_argument("step_response_metrics: t, input and response have " + std::to_string(n) + ", " +
                                 std::to_string(input.size()) + " and " + std::to_string(response.size()) +
                                 " samples");
-  if (n < 3) throw std::invalid_argument("step_response_metrics: needs at least 3 samples, got " + std::to_string(n));
+  if (n < 3) {  // a run shorter than two output intervals: a valid record, too short to measure
+    StepResponseMetrics m;
+    m.note = "the record has " + std::to_string(n) + " sample" + (n == 1 ? "" : "s") + "; the metrics need at least 3";
+    return m;
+  }
   for (size_t k = 1; k < n; ++k)
     if (!(t[k] > t[k - 1]))
       throw std::invalid_argument("step_response_metrics: t is not strictly increasing at sample " + std::to_string(k));

@@ -36,8 +36,9 @@ struct StepResponseMetrics {
   std::string note;            // why a value is NaN or settled is false; empty when all is well
 };
 
-// Throws std::invalid_argument for series of different sizes, fewer than 3 samples, t not strictly
-// increasing, steady_window ≤ 0 or settle_tolerance < 0.
+// Fewer than 3 samples: every value NaN, the reason in `note` (a run shorter than two output
+// intervals is a valid record, too short to measure). Throws std::invalid_argument for series of
+// different sizes, t not strictly increasing, steady_window ≤ 0 or settle_tolerance < 0.
 StepResponseMetrics step_response_metrics(const std::vector<double>& t, const std::vector<double>& input,
                                           const std::vector<double>& response, double steady_window = 1.0,
                                           double settle_tolerance = 0.02);

@@ -368,13 +368,18 @@ TEST(Iso7401, DegenerateRecordsGiveNaNWithAReason) {
   const StepResponseMetrics s = step_response_metrics(shortrec.t, shortrec.u, shortrec.y);
   EXPECT_TRUE(std::isnan(s.steady_state) && std::isnan(s.response_time));
   EXPECT_FALSE(s.note.empty());
+
+  // Two samples (a J-turn run with --set duration=0.01 at outputs.every 0.01) are a valid record,
+  // too short to measure: the run reports NaN with the reason instead of failing.
+  const StepResponseMetrics two = step_response_metrics({0, 0.01}, {0, 0}, {0, 0});
+  EXPECT_TRUE(std::isnan(two.t50) && std::isnan(two.steady_state) && std::isnan(two.peak_value));
+  EXPECT_EQ(two.note, "the record has 2 samples; the metrics need at least 3");
 }
 
 TEST(Iso7401, InvalidSeriesThrow) {
   const std::vector<double> t{0, 1, 2}, u{0, 1, 1}, y{0, 1, 1};
   EXPECT_THROW(step_response_metrics(t, u, {0, 1}), std::invalid_argument);
   EXPECT_THROW(step_response_metrics(t, {0, 1}, y), std::invalid_argument);
-  EXPECT_THROW(step_response_metrics({0, 1}, {0, 1}, {0, 1}), std::invalid_argument);
   EXPECT_THROW(step_response_metrics({0, 2, 1}, u, y), std::invalid_argument);
   EXPECT_NO_THROW(step_response_metrics(t, u, y, 0.5));
 }
