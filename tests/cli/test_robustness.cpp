@@ -319,6 +319,20 @@ TEST(Hostile, ANonFiniteValueIsNeverWrittenTheRowStopsTheRun) {
 // ---------------------------------------------------------------------------------------------
 // Names and messages
 
+// A J-turn of 0.01 s (--set duration=0.01: two channel rows at outputs.every 0.01) used to end in
+// "loopsim:0: error: step_response_metrics: needs at least 3 samples" with exit 1. A short run is
+// a valid run: its ISO 7401 figures are null with the reason.
+TEST(Hostile, RunTooShortForItsMetricsSucceedsWithTheReason) {
+  const fs::path dir = test::fresh_dir("short_jturn");
+  const CliRun r = run_cli("run " + test::models("scenes/jturn.yaml") + " --quiet --out " + (dir / "out").string() + " --set duration=0.01");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(read(dir / "out" / "summary.json"));
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_TRUE(j["iso7401"]["yaw_rate_deg_s"]["steady_state"].is_null());
+  EXPECT_EQ(j["iso7401"]["yaw_rate_deg_s"]["note"], "the record has 2 samples; the metrics need at least 3");
+  fs::remove_all(dir);
+}
+
 TEST(Hostile, NamesWithCommasAndQuotesAreQuotedInCsvHeaders) {
   const fs::path dir = test::fresh_dir("comma");
   fs::create_directories(dir);
@@ -545,6 +559,33 @@ TEST(Faults, SigtermWithFramesFlushesThemAndTheIndex) {
     }
   const std::string index = read(out / "frames" / "index.csv");
   EXPECT_EQ(static_cast<long>(count_lines(index)), pngs + 1) << "index.csv lists every frame once";
+  fs::remove_all(dir);
+}
+
+// `loopsim render` stopped by the default action (no message, a possibly truncated index): now it
+// stops after the frame in progress, with every frame written whole and listed, and exit 130.
+TEST(Faults, SigintStopsARenderAfterAWholeFrame) {
+  const fs::path dir = test::fresh_dir("render_int");
+  const fs::path out = dir / "out";
+  ASSERT_EQ(run_cli("run " + test::models("examples/pendulum.yaml") + " --quiet --out " + out.string() +
+                    " --set duration=20 --set outputs.bodies=all")
+                .status,
+            0);
+  const Child c = start({"render", out.string(), "--width", "64", "--height", "48", "--fps", "500"}, dir / "logs");
+  ASSERT_TRUE(wait_for_lines(out / "frames" / "index.csv", 4));
+  ::kill(c.pid, SIGINT);
+  EXPECT_EQ(wait_for(c), 130);
+  const std::string err = read(c.err);
+  EXPECT_NE(err.find(": error: interrupted by SIGINT after "), std::string::npos) << err;
+  EXPECT_EQ(count_lines(err), 1u) << err;
+  long pngs = 0;
+  for (const auto& e : fs::directory_iterator(out / "frames"))
+    if (e.path().extension() == ".png") {
+      ++pngs;
+      EXPECT_TRUE(whole_png(e.path())) << e.path();
+    }
+  EXPECT_LT(pngs, 10001) << "stopped before the end";
+  EXPECT_EQ(static_cast<long>(count_lines(read(out / "frames" / "index.csv"))), pngs + 1) << "index.csv lists every frame once";
   fs::remove_all(dir);
 }
 

@@ -15,6 +15,7 @@
 #include "io/csv_outputs.hpp"
 #include "io/files.hpp"
 #include "frames.hpp"
+#include "stop_signals.hpp"
 #include "parse/scene_yaml.hpp"
 #include "parse/urdf.hpp"
 
@@ -106,10 +107,18 @@ int run(const Options& o) {
                                               (dir / ".loopsim.lock").string() + "); wait for it to end");
     FrameWriter writer(model, settings, dir);
     const double t_end = bodies.rows.back()[0];
+    install_stop_handlers();
     size_t k = 0;
     for (long f = 0;; ++f) {
       const double t = f / settings.fps;
       if (t > t_end * (1 + 1e-12)) break;
+      if (const int signo = stop_signal()) {  // every frame written is whole (renamed when complete)
+        writer.finish();
+        std::cerr << SourceLocation{o.dir, 0}.prefix() << ": error: interrupted by " << stop_signal_name(signo) << " after "
+                  << writer.frames() << " of " << static_cast<long>(frames) << " frames; those and their index.csv are in "
+                  << writer.folder().string() << "/\n";
+        return 128 + signo;
+      }
       while (k + 2 < bodies.rows.size() && bodies.rows[k + 1][0] < t) ++k;
       const auto& a = bodies.rows[k];
       const auto& b = bodies.rows[std::min(k + 1, bodies.rows.size() - 1)];

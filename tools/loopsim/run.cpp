@@ -15,6 +15,7 @@
 #include "commands.hpp"
 #include "dynamics/iso7401.hpp"
 #include "frames.hpp"
+#include "stop_signals.hpp"
 #include "io/csv_outputs.hpp"
 #include "io/files.hpp"
 #include "io/reference_error.hpp"
@@ -46,24 +47,6 @@ std::string sci(double x) {
   s.precision(3);
   s << x;
   return s.str();
-}
-
-// SIGINT and SIGTERM: the first one asks the step loop to stop (checked before every step); the
-// handler then restores the default action, so a second one ends the process at once.
-volatile std::sig_atomic_t g_stop_signal = 0;
-
-extern "C" void on_stop_signal(int signo) {
-  g_stop_signal = signo;
-  std::signal(signo, SIG_DFL);
-}
-
-void install_stop_handlers() {
-  struct sigaction sa {};
-  sa.sa_handler = on_stop_signal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = SA_RESTART;  // writes in progress complete instead of failing with EINTR
-  ::sigaction(SIGINT, &sa, nullptr);
-  ::sigaction(SIGTERM, &sa, nullptr);
 }
 
 // NaN as JSON null.
@@ -173,7 +156,7 @@ int run(const Options& o) {
     return kExitFailed;
   }
   install_stop_handlers();
-  sim->set_stop_flag(&g_stop_signal);
+  sim->set_stop_flag(&stop_signal_flag());
   std::vector<std::unique_ptr<OutputSink>> sinks;
   VehicleChannels* channels = nullptr;
   try {
@@ -296,8 +279,8 @@ int run(const Options& o) {
   const RunStats& st = r.stats;
 
   nlohmann::ordered_json j;
-  const int stop_signal = g_stop_signal;
-  const char* signal_name = stop_signal == SIGINT ? "SIGINT" : stop_signal == SIGTERM ? "SIGTERM" : "a signal";
+  const int stop_signo = stop_signal();
+  const char* signal_name = stop_signal_name(stop_signo);
   set_status(j);
   if (r.interrupted) j["interrupted_by"] = signal_name;
   j["scene"] = o.scene;
@@ -441,7 +424,7 @@ int run(const Options& o) {
   if (r.interrupted) {
     std::cerr << at << ": error: interrupted by " << signal_name << " at t = " << r.t_end << " s of " << T
               << " s; the rows up to there and summary.json (status \"interrupted\") are in " << dir.string() << "/\n";
-    return 128 + (stop_signal ? stop_signal : SIGINT);
+    return 128 + (stop_signo ? stop_signo : SIGINT);
   }
   if (!r.ok) {
     std::cerr << at << ": error: the simulation failed at " << SourceLocation::one_line(r.failure) << "\n";
