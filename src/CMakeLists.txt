@@ -30,6 +30,7 @@ add_library(loopsim_core
   sim/simulation.cpp
   sim/vehicle_channels.cpp
   sim/reactions.cpp
+  sim/kc_rig.cpp
   io/csv_outputs.cpp
   io/reference_error.cpp
   io/files.cpp

@@ -6,6 +6,7 @@ add_executable(loopsim
   loopsim/sweep.cpp
   loopsim/frames.cpp
   loopsim/stop_signals.cpp
+  loopsim/kc.cpp
 )
 target_link_libraries(loopsim PRIVATE loopsim::core loopsim::render CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(loopsim PRIVATE LOOPSIM_VERSION="${PROJECT_VERSION}")

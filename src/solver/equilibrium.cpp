@@ -95,6 +95,7 @@ EquilibriumResult solve_equilibrium(const Model& model, const Effects& effects, 
     res.worst_coordinate = static_cast<int>(worst);
     res.constraint_residual = c.size() ? c.cwiseAbs().maxCoeff() : 0.0;
     if (!std::isfinite(res.force_residual)) return res;
+    res.held_multipliers = mu;
     if (res.force_residual <= options.force_tolerance && res.constraint_residual <= options.constraint_tolerance) {
       res.converged = true;
       return res;

@@ -40,6 +40,9 @@ struct EquilibriumResult {
   int iterations = 0;
   double force_residual = 0.0, constraint_residual = 0.0;
   int worst_coordinate = -1;          // index in 6·nb of the largest |g_i|
+  // μ of each held scalar at the returned q: the hold exerts the generalized force −μ·(its
+  // gradient), e.g. −μ N along z at a point whose height is held (a rig's pad force).
+  VecX held_multipliers;
 };
 
 // Solves from q (on or near the manifold) in place. `effects` should hold the effects at rest

@@ -18,6 +18,7 @@ std::function<int()> add_check(CLI::App& app);
 std::function<int()> add_run(CLI::App& app);
 std::function<int()> add_render(CLI::App& app);
 std::function<int()> add_sweep(CLI::App& app);
+std::function<int()> add_kc(CLI::App& app);
 
 // How a scene's model is read: its loop sidecar and base; missing meshes are warnings (rendering
 // draws stand-ins for them).

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   auto run = loopsim::cli::add_run(app);
   auto render = loopsim::cli::add_render(app);
   auto sweep = loopsim::cli::add_sweep(app);
+  auto kc = loopsim::cli::add_kc(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("run")) return run();
     if (app.got_subcommand("render")) return render();
     if (app.got_subcommand("sweep")) return sweep();
+    if (app.got_subcommand("kc")) return kc();
   } catch (const std::exception& e) {
     std::cerr << "loopsim:0: error: " << loopsim::SourceLocation::one_line(e.what()) << "\n";
     return loopsim::cli::kExitFailed;
