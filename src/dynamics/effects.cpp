@@ -98,8 +98,8 @@ Effects make_effects(const Model& model, const Scene& scene) {
   return e;
 }
 
-void set_driver_motion(const Effects& effects, double t, ConstraintWorkspace& ws) {
-  for (size_t d = 0; d < effects.drivers.size(); ++d) ws.drivers[d] = effects.drivers[d].at(t);
+void set_driver_motion(const Effects& effects, double t, ConstraintWorkspace& ws, bool left_limit) {
+  for (size_t d = 0; d < effects.drivers.size(); ++d) ws.drivers[d] = effects.drivers[d].at(t, left_limit);
 }
 
 double tire_drive_force(const Effects& effects, int tire, const VecX& q, const VecX& v, const VecX& z) {
@@ -115,7 +115,7 @@ double drive_per_driven_tire(const SpeedController& c, const VecX& q, const VecX
 std::vector<double> time_breakpoints(const Effects& effects) {
   std::vector<double> t;
   for (const DriverProfile& d : effects.drivers)
-    for (const auto& row : d.table) t.push_back(row.first);
+    for (double c : d.corners()) t.push_back(c);
   for (const JointLoad& l : effects.loads)
     for (const auto& row : l.table) t.push_back(row.first);
   std::sort(t.begin(), t.end());

@@ -58,7 +58,8 @@ struct Effects {
 Effects make_effects(const Model& model, const Scene& scene);
 
 // The drivers' motion at t into ws (before evaluating Φ, Φ_q v = ν or γ at t).
-void set_driver_motion(const Effects& effects, double t, ConstraintWorkspace& ws);
+// With left_limit, at an input corner the motion leading up to it (DriverProfile::at).
+void set_driver_motion(const Effects& effects, double t, ConstraintWorkspace& ws, bool left_limit = false);
 
 // Q (6·nb) at (t, q, v, z) (z: the auxiliary states, aux_size()): gyroscopic terms always, then
 // the active effects.

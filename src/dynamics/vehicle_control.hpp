@@ -19,14 +19,21 @@
 
 namespace loopsim {
 
-// The prescribed motion of one driver: a table of (t, joint coordinate), linear between rows.
+// The prescribed motion of one driver (scene.hpp, DriverSettings): a table of (t, joint
+// coordinate), linear between rows, or a half-cosine ramp, or a sine.
 struct DriverProfile {
-  std::vector<std::pair<double, double>> table;  // empty: held at zero
-  DriverMotion at(double t) const;
+  DriverSettings::Kind kind = DriverSettings::Kind::Table;
+  std::vector<std::pair<double, double>> table;  // empty table: held at zero
+  DriverSettings shape;                          // ramp and sine parameters
+  // At a corner the motion that follows it (right-continuous); with left_limit the one that
+  // leads up to it (for the stages of a step that ends there).
+  DriverMotion at(double t, bool left_limit = false) const;
+  std::vector<double> corners() const;           // where ḟ or f̈ jumps
 };
 
-// Per Model::drivers: the steering profile for the driver it names, zero (held) for the others.
-// Throws InputError for an unknown driver name.
+// Per Model::drivers: the steering profile for the driver it names, the scene's `drivers` for
+// the ones they name, zero (held) for the others. Throws InputError for an unknown driver name or
+// a driver given twice.
 std::vector<DriverProfile> make_driver_profiles(const Model& model, const Scene& scene, bool steering);
 
 struct ChassisRef {

@@ -66,6 +66,21 @@ struct SteeringSettings {
   SourceLocation where;
 };
 
+// `drivers`: the prescribed motion f(t) of a model <driver> (q(joint) − f(t) = 0), with its rate ḟ
+// and acceleration f̈ (the Φ_t and Φ_tt of Eqs. 21 and 23):
+//  * table: (t, value) rows, linear between rows, held outside; ḟ jumps at a row (an impulse the
+//    velocity projection applies), f̈ = 0 between rows;
+//  * ramp: from `from` at t0 to `to` at t1 along a half cosine, f = from + (to − from)(1 − cos πs)/2,
+//    s = (t − t0)/(t1 − t0): ḟ continuous, f̈ bounded (jumps at t0 and t1, where the step loop lands);
+//  * sine: offset + amplitude·sin(2π·frequency·t + phase): smooth.
+struct DriverSettings {
+  enum class Kind { Table, Ramp, Sine } kind = Kind::Table;
+  std::vector<std::pair<double, double>> table;
+  double t0 = 0.0, t1 = 0.0, from = 0.0, to = 0.0;                   // ramp
+  double amplitude = 0.0, frequency_hz = 0.0, phase_deg = 0.0, offset = 0.0;  // sine
+  SourceLocation where;
+};
+
 // `speed_control`: a PI controller on the chassis's forward speed; its force acts along the
 // heading at the driven tyres' contact points (on the chassis COM without tyres).
 struct SpeedControlSettings {
@@ -162,6 +177,7 @@ struct Scene {
   VehicleSettings vehicle;
   TireSettings tires;
   std::optional<SteeringSettings> steering;
+  std::map<std::string, DriverSettings> drivers;  // by the model's <driver> name
   std::optional<SpeedControlSettings> speed_control;
   std::optional<AeroSettings> aero;
   EquilibriumSettings equilibrium;

@@ -29,13 +29,16 @@ using Keys = std::vector<std::string>;
 
 // The keys of each map with fixed keys, in documentation order (listed by "unknown key" errors).
 const Keys kSceneKeys = {"model",    "loops", "base", "duration",      "gravity", "initial", "effects",     "loads",  "vehicle",
-                         "tires",    "steering",      "speed_control", "aero", "equilibrium", "reference", "solver",
+                         "tires",    "steering",      "drivers",       "speed_control", "aero", "equilibrium", "reference", "solver",
                          "outputs", "render", "limits"};
 const Keys kLimitKeys = {"max_steps", "max_rows", "max_frames"};
 const Keys kInitialKeys = {"joints", "hold", "velocity"};
 const Keys kVehicleKeys = {"chassis"};
 const Keys kTireKeys = {"model", "road_height"};
 const Keys kSteeringKeys = {"driver", "ratio", "linkage_gain_deg_per_mm", "handwheel_deg"};
+const Keys kDriverKeys = {"table", "ramp", "sine"};
+const Keys kRampKeys = {"t0", "t1", "from", "to"};
+const Keys kSineKeys = {"amplitude", "frequency_hz", "phase_deg", "offset"};
 const Keys kSpeedControlKeys = {"speed_km_h", "speed_m_s", "kp", "ki", "driven"};
 const Keys kAeroKeys = {"cd_area", "density"};
 const Keys kEquilibriumKeys = {"enabled", "tolerance", "max_iterations"};
@@ -160,6 +163,12 @@ Level level_at(const Keys& path) {
     if (top == "equilibrium") return {true, &kEquilibriumKeys};
     if (top == "reference") return {true, &kReferenceKeys};
     if (top == "limits") return {true, &kLimitKeys};
+  }
+  if (top == "drivers") {
+    if (n == 1) return {true, nullptr};
+    if (n == 2) return {true, &kDriverKeys};
+    if (n == 3 && path[2] == "ramp") return {true, &kRampKeys};
+    if (n == 3 && path[2] == "sine") return {true, &kSineKeys};
   }
   if (top == "initial") {
     if (n == 1) return {true, &kInitialKeys};
@@ -326,6 +335,11 @@ class Reader {
       } else if (key == "steering") {
         s.steering = steering(e.value);
         s.steering->where = where(e);
+      } else if (key == "drivers") {
+        for (const Entry& d : map(e.value, nullptr, "a map from <driver> names to their motion").entries) {
+          s.drivers[d.name()] = driver(d.value);
+          s.drivers[d.name()].where = where(d);
+        }
       } else if (key == "speed_control") {
         s.speed_control = speed_control(e.value);
         s.speed_control->where = where(e);
@@ -607,6 +621,41 @@ class Reader {
       if (key == "handwheel_deg") st.handwheel_deg = load_table(e.value);
     }
     return st;
+  }
+
+  DriverSettings driver(const Field& f) const {
+    DriverSettings d;
+    const Map m = map(f, &kDriverKeys, "a map with one of 'table', 'ramp', 'sine'");
+    if (m.entries.size() != 1) fail(f, quote(f.path) + " needs exactly one of 'table', 'ramp', 'sine'");
+    const Entry& e = m.entries.front();
+    if (e.name() == "table") {
+      d.kind = DriverSettings::Kind::Table;
+      d.table = load_table(e.value);
+    } else if (e.name() == "ramp") {
+      d.kind = DriverSettings::Kind::Ramp;
+      const Map r = map(e.value, &kRampKeys, "a map with 't0', 't1', 'from', 'to'");
+      for (const char* k : {"t0", "t1", "to"})
+        if (!r.find(k)) fail(e.value, quote(e.value.path) + " needs '" + k + "'");
+      for (const Entry& v : r.entries) {
+        if (v.name() == "t0") d.t0 = number(v.value, Bound::non_negative);
+        if (v.name() == "t1") d.t1 = number(v.value, Bound::positive);
+        if (v.name() == "from") d.from = number(v.value);
+        if (v.name() == "to") d.to = number(v.value);
+      }
+      if (!(d.t1 > d.t0)) fail(r.find("t1")->value, quote(e.value.path + ".t1") + " must be after t0");
+    } else {
+      d.kind = DriverSettings::Kind::Sine;
+      const Map r = map(e.value, &kSineKeys, "a map with 'amplitude', 'frequency_hz', 'phase_deg', 'offset'");
+      for (const char* k : {"amplitude", "frequency_hz"})
+        if (!r.find(k)) fail(e.value, quote(e.value.path) + " needs '" + k + "'");
+      for (const Entry& v : r.entries) {
+        if (v.name() == "amplitude") d.amplitude = number(v.value);
+        if (v.name() == "frequency_hz") d.frequency_hz = number(v.value, Bound::positive);
+        if (v.name() == "phase_deg") d.phase_deg = number(v.value);
+        if (v.name() == "offset") d.offset = number(v.value);
+      }
+    }
+    return d;
   }
 
   SpeedControlSettings speed_control(const Field& f) const {

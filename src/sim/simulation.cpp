@@ -1,5 +1,6 @@
 #include "sim/simulation.hpp"
 
+#include <limits>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -293,6 +294,7 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
       const VecX y0 = y, f0 = integrator->derivative();
       while (next_break < breaks.size() && breaks[next_break] <= t * (1 + 1e-12)) ++next_break;
       const double target = next_break < breaks.size() ? breaks[next_break] : T;
+      dynamics_->set_step_end_corner(next_break < breaks.size() ? target : std::numeric_limits<double>::infinity());
       integrator->step(sys, t, y, target - t);
       const bool at_break = next_break < breaks.size() && target - t < 1e-12 * std::max(1.0, target);
       if (at_break) t = target;
@@ -353,6 +355,7 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
         measure(t, q, v);
       }
       y << q, v, z;
+      dynamics_->set_step_end_corner(std::numeric_limits<double>::infinity());  // from here on: the motion after the corner
       if (at_break)
         integrator->restart(sys, t, y);
       else

@@ -7,7 +7,7 @@ Dynamics::Dynamics(const Model& model, const Effects& effects, LinearSolverKind 
 
 void Dynamics::accelerations(double t, const VecX& q, const VecX& v, const VecX& z, VecX& vdot, VecX& lambda) {
   ++evaluations_;
-  set_driver_motion(effects_, t, ws_.constraints);
+  set_driver_motion(effects_, t, ws_.constraints, t >= corner_ * (1 - 1e-12));
   const bool cached = cached_q_.size() == q.size() && cached_q_ == q && kkt_.regularization() == Regularization::Release;
   if (!cached || baumgarte_.enabled) evaluate_constraints(model_, q, ws_.constraints, ws_.phi, &ws_.J);
   if (!cached) {

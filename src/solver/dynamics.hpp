@@ -16,6 +16,7 @@
 // normalized after every step, so the integrators keep their order).
 #pragma once
 
+#include <limits>
 #include "dynamics/effects.hpp"
 #include "solver/kkt.hpp"
 #include "solver/projection.hpp"
@@ -44,6 +45,10 @@ class Dynamics {
   const Model& model() const { return model_; }
   const Effects& effects() const { return effects_; }
   long evaluations() const { return evaluations_; }
+  // A step that ends on an input corner at t_end: its stages at t_end take the drivers' motion
+  // leading up to the corner (its left limit), those of the next step the motion after it.
+  // +∞ (the default): no corner ahead.
+  void set_step_end_corner(double t_end) { corner_ = t_end; }
 
  private:
   const Model& model_;
@@ -53,6 +58,7 @@ class Dynamics {
   BaumgarteGains baumgarte_;
   VecX cached_q_, Q_, gamma_, nu_, q_, v_, z_, vdot_, lambda_, zdot_;
   long evaluations_ = 0;
+  double corner_ = std::numeric_limits<double>::infinity();
 };
 
 }  // namespace loopsim

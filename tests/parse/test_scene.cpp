@@ -4,6 +4,9 @@
 #include <string>
 #include <vector>
 
+#include <cmath>
+
+#include "dynamics/vehicle_control.hpp"
 #include "parse/scene_yaml.hpp"
 #include "test_util.hpp"
 
@@ -29,7 +32,7 @@ const std::string kModel = "model: m.urdf\n";
 const std::string kSolverKeys =
     "method, integrator, linear, tolerance, step, max_step, projection_tolerance, max_projection_iterations, "
     "projection_stall_factor, baumgarte_alpha, baumgarte_beta";
-const std::string kSceneKeys = "model, loops, base, duration, gravity, initial, effects, loads, vehicle, tires, steering, speed_control, aero, equilibrium, reference, solver, outputs, render, limits";
+const std::string kSceneKeys = "model, loops, base, duration, gravity, initial, effects, loads, vehicle, tires, steering, drivers, speed_control, aero, equilibrium, reference, solver, outputs, render, limits";
 const std::string kEffects = "gravity, springs, dampers, joint_damping, antiroll, bumpstops, tires, steering, speed_control, aero";
 
 // ---------------------------------------------------------------------------------------------
@@ -342,6 +345,67 @@ TEST(SceneOverride, CreatesKnownKeysAndSections) {
   EXPECT_EQ(s.render.values.at("camera.fov"), "30");
   EXPECT_EQ(s.model, "/scenes/other.urdf") << "relative to the scene file, like the file's own value";
   EXPECT_EQ(s.model_where.prefix(), "--set:0");
+}
+
+TEST(Scene, DriversTakeATableARampOrASine) {
+  const Scene s = parse(kModel + "drivers:\n  a: {table: [[0, 0], [1, 0.5]]}\n  b: {ramp: {t0: 0.5, t1: 1.5, to: 0.02}}\n"
+                                 "  c: {sine: {amplitude: 0.1, frequency_hz: 2, phase_deg: 90, offset: 1}}\n",
+                        {"drivers.b.ramp.from=-0.01"});
+  ASSERT_EQ(s.drivers.size(), 3u);
+  EXPECT_EQ(s.drivers.at("a").kind, DriverSettings::Kind::Table);
+  EXPECT_EQ(s.drivers.at("a").table.size(), 2u);
+  EXPECT_EQ(s.drivers.at("a").where.prefix(), "t.yaml:3");
+  const DriverSettings& b = s.drivers.at("b");
+  EXPECT_EQ(b.kind, DriverSettings::Kind::Ramp);
+  EXPECT_EQ(b.t0, 0.5);
+  EXPECT_EQ(b.t1, 1.5);
+  EXPECT_EQ(b.from, -0.01) << "from --set";
+  EXPECT_EQ(b.to, 0.02);
+  const DriverSettings& c = s.drivers.at("c");
+  EXPECT_EQ(c.kind, DriverSettings::Kind::Sine);
+  EXPECT_EQ(c.frequency_hz, 2.0);
+  EXPECT_EQ(c.phase_deg, 90.0);
+  EXPECT_EQ(c.offset, 1.0);
+  // Errors at their line.
+  EXPECT_EQ(error_of(kModel + "drivers:\n  a: {table: [[0, 0]], sine: {amplitude: 1, frequency_hz: 1}}\n"),
+            "t.yaml:3: error: 'drivers.a' needs exactly one of 'table', 'ramp', 'sine'");
+  EXPECT_EQ(error_of(kModel + "drivers:\n  a:\n    ramp: {t0: 1, t1: 1, to: 0}\n"), "t.yaml:4: error: 'drivers.a.ramp.t1' must be after t0");
+  EXPECT_EQ(error_of(kModel + "drivers:\n  a: {sine: {amplitude: 1}}\n"), "t.yaml:3: error: 'drivers.a.sine' needs 'frequency_hz'");
+  EXPECT_NE(error_of(kModel + "drivers:\n  a: {spline: 1}\n").find("unknown key 'drivers.a.spline'"), std::string::npos);
+}
+
+// The motion of each kind against its formula, rate and acceleration by central differences of
+// the value (h = 1e-5: O(h²) ≈ 1e-10 relative), and right-continuous at corners with the left
+// limit on request.
+TEST(Scene, DriverProfilesAreConsistentInValueRateAndAcceleration) {
+  DriverProfile ramp, sine, table;
+  ramp.kind = DriverSettings::Kind::Ramp;
+  ramp.shape.t0 = 1.0, ramp.shape.t1 = 3.0, ramp.shape.from = 0.2, ramp.shape.to = -0.4;
+  sine.kind = DriverSettings::Kind::Sine;
+  sine.shape.amplitude = 0.3, sine.shape.frequency_hz = 1.5, sine.shape.phase_deg = 30, sine.shape.offset = 0.1;
+  table.table = {{1.0, 0.0}, {2.0, 1.0}, {4.0, 0.0}};
+  const double h = 1e-5;
+  for (const DriverProfile* p : {&ramp, &sine, &table})
+    for (double t : {1.3, 1.7, 2.2, 2.9, 3.5}) {
+      const DriverMotion m = p->at(t);
+      EXPECT_NEAR(m.rate, (p->at(t + h).value - p->at(t - h).value) / (2 * h), 1e-7) << t;
+      if (p != &table) EXPECT_NEAR(m.accel, (p->at(t + h).rate - p->at(t - h).rate) / (2 * h), 1e-6) << t;
+    }
+  EXPECT_NEAR(ramp.at(2.0).value, -0.1, 1e-15) << "half way";
+  EXPECT_EQ(ramp.at(0.5).value, 0.2);
+  EXPECT_EQ(ramp.at(5.0).value, -0.4);
+  EXPECT_NEAR(ramp.at(1.0).accel, 0.5 * -0.6 * M_PI * M_PI / 4, 1e-15) << "at t0 the ramp's own acceleration";
+  EXPECT_EQ(ramp.at(1.0, true).accel, 0.0) << "left of t0: at rest";
+  EXPECT_EQ(ramp.at(3.0).accel, 0.0);
+  EXPECT_NEAR(ramp.at(3.0, true).accel, -0.5 * -0.6 * M_PI * M_PI / 4, 1e-15);
+  EXPECT_EQ(table.at(1.0).rate, 1.0) << "a table corner: the segment after it";
+  EXPECT_EQ(table.at(1.0, true).rate, 0.0);
+  EXPECT_EQ(table.at(2.0).rate, -0.5);
+  EXPECT_EQ(table.at(2.0, true).rate, 1.0);
+  EXPECT_EQ(table.at(4.0, true).rate, -0.5);
+  EXPECT_EQ(table.at(4.0).rate, 0.0);
+  EXPECT_EQ(ramp.corners(), (std::vector<double>{1.0, 3.0}));
+  EXPECT_TRUE(sine.corners().empty());
 }
 
 TEST(SceneOverride, Errors) {

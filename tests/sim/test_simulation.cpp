@@ -4,11 +4,14 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <iostream>
 
 #include "dynamics/constraints.hpp"
 #include "dynamics/kinematics.hpp"
+#include "dynamics/vehicle_control.hpp"
 #include "sim/simulation.hpp"
 #include "solver/assembly.hpp"
 #include "solver/perturbation.hpp"
@@ -18,6 +21,8 @@
 
 namespace loopsim {
 namespace {
+
+namespace fs = std::filesystem;
 
 Model load(const std::string& path) {
   Diagnostics d;
@@ -123,6 +128,100 @@ TEST(Simulation, DoublePendulumAgreesWithJointCoordinateIntegration) {
   // dopri5 global errors here: 9.4e-9, 1.8e-9 at tolerances 1e-11, 1e-12 (10 s, a few swings);
   // the reference RK4 (h = 1e-4) is accurate to ~1e-12. The issue asks for 1e-9.
   EXPECT_LT(worst, 1e-9) << worst;
+}
+
+// A scene driver (scene.hpp, DriverSettings) on the double pendulum's first joint: φ1 = f(t)
+// exactly, and the free second joint swings on a prescribed pivot motion, φ̈2 = (r2 − M12 f̈)/M22
+// (the second of Lagrange's equations above with φ̈1 = f̈), which only comes out right when the
+// driver's acceleration f̈ reaches Eq. 23 (Φ_tt) and its rate ḟ Eq. 21 (Φ_t). Sine and
+// half-cosine ramp, each with dopri5 at 1e-12.
+TEST(Simulation, SceneDriverPrescribesAJointAndItsAcceleration) {
+  const fs::path dir = test::fresh_dir("scene_driver");
+  fs::create_directories(dir);
+  std::ifstream in(test::data("double_pendulum.urdf"));
+  std::string urdf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  urdf.insert(urdf.rfind("</robot>"), "  <driver name=\"shoulder\" joint=\"j1\"/>\n");
+  const fs::path path = dir / "driven.urdf";
+  std::ofstream(path) << urdf;
+  const Model m = load(path.string());
+  ASSERT_EQ(m.drivers.size(), 1u);
+  const double m2 = 1, l1 = 1.0, l2c = 0.4, I2 = 0.02, th2 = 0.4;
+  DriverSettings sine;
+  sine.kind = DriverSettings::Kind::Sine;
+  sine.amplitude = 0.3;
+  sine.frequency_hz = 0.7;
+  sine.phase_deg = 20;
+  sine.offset = 1.2;
+  DriverSettings ramp;
+  ramp.kind = DriverSettings::Kind::Ramp;
+  ramp.t0 = 0.5;
+  ramp.t1 = 2.5;
+  ramp.from = 1.2;
+  ramp.to = 0.4;
+  for (const DriverSettings& d : {sine, ramp}) {
+    SCOPED_TRACE(d.kind == DriverSettings::Kind::Sine ? "sine" : "ramp");
+    Scene s = scene_for(path.string(), 4.0);
+    s.solver.tolerance = 1e-12;
+    s.solver.projection_tolerance = 1e-13;
+    s.drivers["shoulder"] = d;
+    DriverProfile prof;
+    prof.kind = d.kind;
+    prof.shape = d;
+    s.initial["j2"].position = th2;
+    s.initial["j2"].velocity = 0.0;  // given: the rates not given are those of least kinetic energy
+    s.initial["j1"].position = prof.at(0).value;
+    s.initial["j1"].velocity = prof.at(0).rate;
+    Simulation sim(m, s);
+    State st = sim.initial_state();
+    Recorder rec;
+    ASSERT_TRUE(sim.run(st, {&rec}).ok);
+    // y = (φ2, φ̇2) at time t, the pivot's motion from the profile.
+    double t = 0;
+    bool step_end = false;  // the last stage of a step takes the motion leading up to its end
+    const auto f = [&](const std::vector<double>& y) {
+      double ts = t;  // n·h carries rounding: a stage meant to be at a corner is put on it
+      for (double c : prof.corners())
+        if (std::abs(ts - c) < 1e-9) ts = c;
+      const DriverMotion a = prof.at(ts, step_end);
+      const double k = m2 * l1 * l2c, c = std::cos(a.value - y[0]), sn = std::sin(a.value - y[0]);
+      const double r2 = k * sn * a.rate * a.rate + kG * m2 * l2c * std::cos(y[0]);
+      return std::vector<double>{y[1], (r2 - k * c * a.accel) / (m2 * l2c * l2c + I2)};
+    };
+    // RK4 with the time advanced per stage (the system is not autonomous).
+    std::vector<double> y{prof.at(0).value + th2, prof.at(0).rate};
+    const double h = 1e-4;
+    double worst_driven = 0, worst_free = 0;
+    size_t k = 0;
+    for (int n = 0; k < rec.t.size(); ++n) {
+      if (std::abs(n * h - rec.t[k]) < 0.5 * h) {
+        const double a1 = joint_coordinate(m, 0, rec.q[k], prof.at(rec.t[k]).value);
+        const double a2 = joint_coordinate(m, 1, rec.q[k], y[0] - a1);
+        worst_driven = std::max(worst_driven, std::abs(a1 - prof.at(rec.t[k]).value));
+        worst_free = std::max(worst_free, std::abs(a2 - (y[0] - prof.at(rec.t[k]).value)));
+        ++k;
+      }
+      auto axpy = [](const std::vector<double>& a, double sc, const std::vector<double>& b) {
+        return std::vector<double>{a[0] + sc * b[0], a[1] + sc * b[1]};
+      };
+      t = n * h;
+      const auto k1 = f(y);
+      t = n * h + h / 2;
+      const auto k2 = f(axpy(y, h / 2, k1)), k3 = f(axpy(y, h / 2, k2));
+      t = n * h + h;
+      step_end = true;
+      const auto k4 = f(axpy(y, h, k3));
+      step_end = false;
+      for (int i = 0; i < 2; ++i) y[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    }
+    // Samples between steps come from the step's cubic Hermite (O(h⁴), dopri5 at 1e-12: ~1e-10
+    // on the driven joint, which every projection puts on f at the steps themselves); the free
+    // joint carries dopri5's global error over a few swings (≤ 1e-9, as in the test above). The
+    // ramp's f̈ jumps at t0 and t1: the step loop lands there and both solutions take the motion
+    // on the step's own side of the corner, so nothing of O(h·jump) is left.
+    EXPECT_LT(worst_driven, 1e-9);
+    EXPECT_LT(worst_free, 1e-9) << worst_free;
+  }
+  fs::remove_all(dir);
 }
 
 // One iteration of Eq. 17 from assembled four-bar poses perturbed by ε (all coordinates): the
