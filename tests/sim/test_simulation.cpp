@@ -7,10 +7,12 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <sstream>
 #include <iostream>
 
 #include "dynamics/constraints.hpp"
 #include "dynamics/kinematics.hpp"
+#include "dynamics/effects.hpp"
 #include "dynamics/vehicle_control.hpp"
 #include "sim/simulation.hpp"
 #include "solver/assembly.hpp"
@@ -221,7 +223,72 @@ TEST(Simulation, SceneDriverPrescribesAJointAndItsAcceleration) {
     EXPECT_LT(worst_driven, 1e-9);
     EXPECT_LT(worst_free, 1e-9) << worst_free;
   }
+  // A name the model does not have is one line at the scene's line.
+  Scene bad = scene_for(path.string(), 1.0);
+  DriverSettings unknown = sine;
+  unknown.where = {"s.yaml", 7};
+  bad.drivers["elbow"] = unknown;
+  try {
+    make_effects(m, bad);
+    FAIL() << "no error for an unknown driver";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "s.yaml:7: error: drivers names unknown driver 'elbow' (the model's <driver> elements: shoulder)");
+  }
   fs::remove_all(dir);
+}
+
+// Rack and pinion as a coupling row between a revolute and a prismatic joint (`<mimic>` on the
+// rack: x = r·θ). A torque τ on the pinion accelerates both as one inertia I + m r²:
+// θ(t) = ½ τ/(I + m r²) t², x = r θ, and the row transmits F = τ·m r/(I + m r²) to the rack.
+// Checked for the gear radius r over two decades, dopri5 at 1e-12.
+TEST(Simulation, RackAndPinionCouplingMovesAsOneInertia) {
+  const double I = 0.02, m = 3.0, tau = 0.7, T = 1.5;
+  for (double r : {0.005, 0.05, 0.5}) {
+    SCOPED_TRACE(r);
+    const fs::path dir = test::fresh_dir("rack_pinion");
+    fs::create_directories(dir);
+    std::ostringstream xml;
+    xml << "  <link name=\"world\"/>\n"
+        << "  <link name=\"pinion\"><inertial><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"" << I
+        << "\"/></inertial></link>\n"
+        << "  <link name=\"rack\"><inertial><mass value=\"" << m
+        << "\"/><inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial></link>\n"
+        << "  <joint name=\"pinion\" type=\"continuous\"><parent link=\"world\"/><child link=\"pinion\"/><axis xyz=\"0 0 1\"/></joint>\n"
+        << "  <joint name=\"rack\" type=\"prismatic\"><parent link=\"world\"/><child link=\"rack\"/><origin xyz=\"0 -0.1 0\"/>"
+        << "<axis xyz=\"1 0 0\"/><limit lower=\"-100\" upper=\"100\" effort=\"1\" velocity=\"1\"/><mimic joint=\"pinion\" multiplier=\"" << r
+        << "\"/></joint>\n";
+    const fs::path path = dir / "rack.urdf";
+    std::ofstream(path) << test::robot(xml.str());
+    const Model model = load(path.string());
+    Scene s = scene_for(path.string(), T);
+    s.effects = std::vector<std::string>{};  // no gravity: the load alone
+    s.solver.tolerance = 1e-12;
+    s.solver.projection_tolerance = 1e-13;
+    LoadSpec load;
+    load.joint = "pinion";
+    load.effort = tau;
+    s.loads.push_back(load);
+    Simulation sim(model, s);
+    State st = sim.initial_state();
+    Recorder rec;
+    const RunResult run = sim.run(st, {&rec});
+    ASSERT_TRUE(run.ok);
+    const double alpha = tau / (I + m * r * r);
+    const int jp = model.find_joint("pinion"), jr = model.find_joint("rack");
+    // At t = T, where the step loop lands (samples between steps are the step's cubic Hermite,
+    // whose O(h⁴) error on the pinion's quaternion is not what is tested here).
+    ASSERT_DOUBLE_EQ(rec.t.back(), T);
+    const double theta = 0.5 * alpha * T * T;
+    const double e_pinion = std::abs(joint_coordinate(model, jp, rec.q.back(), theta) - theta);
+    const double e_rack = std::abs(joint_coordinate(model, jr, rec.q.back(), r * theta) - r * theta);
+    // θ is quadratic in t, the pinion's Cartesian coordinates (its quaternion) are not: dopri5's
+    // 1e-12 per step, accumulated over its steps (40 to 900), relative to θ(T) (1 to 39 rad).
+    // Measured: 6e-14 to 4e-15 of θ(T); a wrong ratio or a lost coupling row is O(1).
+    const double bound = static_cast<double>(run.stats.steps) * 1e-12 * theta;
+    EXPECT_LT(e_pinion, bound);
+    EXPECT_LT(e_rack / r, bound) << "the rack follows x = r·θ";
+    fs::remove_all(dir);
+  }
 }
 
 // One iteration of Eq. 17 from assembled four-bar poses perturbed by ε (all coordinates): the
