@@ -82,6 +82,7 @@ struct SpringDamper {
   Vec3 s_i = Vec3::Zero(), s_j = Vec3::Zero();  // attachment points in the body frames
   double stiffness = 0.0, damping = 0.0, free_length = 0.0;
   double degressivity = 0.0;        // s/m (0: linear damping)
+  Curve spring_law, damper_law;     // when set: tension(extension), tension(rate) (spec.hpp)
 };
 
 // A linear end stop between two body points (bumpstops effect).

@@ -422,6 +422,8 @@ class Builder {
       out.free_length = sd.free_length;
       if (!(sd.degressivity >= 0.0)) throw InputError(sd.where, what + " needs a non-negative damping_degressivity");
       out.degressivity = sd.degressivity;
+      out.spring_law = sd.spring_law;
+      out.damper_law = sd.damper_law;
       m_.spring_dampers.push_back(out);
     }
   }

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "model/curve.hpp"
 #include "common/error.hpp"
 #include "common/math.hpp"
 #include "model/joint_type.hpp"
@@ -110,6 +111,10 @@ struct SpringDamperSpec {
   double damping = 0.0;      // N·s/m
   double degressivity = 0.0; // s/m: damping force c·ℓ̇ / (1 + degressivity·|ℓ̇|) (0: linear)
   double free_length = 0.0;  // m
+  // <force_deflection>: the spring's tension against its extension ℓ − free_length (N, m),
+  // replacing `stiffness`; <force_velocity>: the damper's tension against ℓ̇ (N, m/s), replacing
+  // `damping` and `damping_degressivity`. Polynomial or table (model/curve.hpp).
+  Curve spring_law, damper_law;
 };
 
 // A linear end stop between two link points (<bump_stop>): no force while min_length ≤ ℓ ≤

@@ -98,7 +98,10 @@ const std::map<std::string, ElementSchema>& schema() {
       {"coupling>predecessor", {{"link"}, {}}},
       {"coupling>successor", {{"link"}, {}}},
       {"ratio", {{"value"}, {}}},
-      {"spring_damper", {{"name", "stiffness", "damping", "damping_degressivity", "free_length"}, {"predecessor", "successor"}}},
+      {"spring_damper", {{"name", "stiffness", "damping", "damping_degressivity", "free_length"},
+                         {"predecessor", "successor", "force_deflection", "force_velocity"}}},
+      {"force_deflection", {{"polynomial", "table"}, {}}},
+      {"force_velocity", {{"polynomial", "table"}, {}}},
       {"bump_stop", {{"name", "stiffness", "min_length", "max_length"}, {"predecessor", "successor"}}},
       {"antiroll_bar", {{"name", "stiffness"}, {"frame", "left", "right"}}},
       {"antiroll_bar>frame", {{"link"}, {}}},
@@ -289,6 +292,47 @@ class Reader {
     if (!v) return fallback;
     const auto n = numbers(e, name, v, 3);
     return {n[0], n[1], n[2]};
+  }
+
+  // <force_deflection|force_velocity polynomial="c1 c2 ..."/> or table="x0 F0 x1 F1 ...".
+  Curve curve(const XMLElement* e, const char* x_name) const {
+    Curve out;
+    if (!e) return out;
+    const char* poly = e->Attribute("polynomial");
+    const char* table = e->Attribute("table");
+    const std::string what = std::string("<") + e->Name() + ">";
+    if (!poly == !table) throw InputError(at(e), what + " needs exactly one of 'polynomial' (c1 c2 ...) and 'table' (" + x_name + " force ...)");
+    auto list = [&](const char* name, const char* text) {
+      std::istringstream s(text);
+      std::vector<double> v;
+      for (std::string token; s >> token;) {
+        char* end = nullptr;
+        const double d = std::strtod(token.c_str(), &end);
+        if (end == token.c_str() || *end != '\0' || !std::isfinite(d))
+          throw InputError(at(e), "attribute '" + std::string(name) + "' of " + what + " must be finite numbers, not '" + token + "'");
+        v.push_back(d);
+      }
+      return v;
+    };
+    if (poly) {
+      out.kind = Curve::Kind::Polynomial;
+      out.c = list("polynomial", poly);
+      if (out.c.empty()) throw InputError(at(e), "attribute 'polynomial' of " + what + " needs at least c1 (F = c1 x + c2 x² + ...)");
+      return out;
+    }
+    const std::vector<double> v = list("table", table);
+    if (v.size() < 4 || v.size() % 2)
+      throw InputError(at(e), "attribute 'table' of " + what + " needs pairs '" + x_name + " force', at least two, not " +
+                                  std::to_string(v.size()) + " numbers");
+    out.kind = Curve::Kind::Table;
+    for (size_t i = 0; i < v.size(); i += 2) {
+      if (!out.x.empty() && !(v[i] > out.x.back()))
+        throw InputError(at(e), "attribute 'table' of " + what + ": the " + x_name + " values must increase (row " +
+                                    std::to_string(i / 2 + 1) + ")");
+      out.x.push_back(v[i]);
+      out.y.push_back(v[i + 1]);
+    }
+    return out;
   }
 
   double number(const XMLElement* e, const char* name, double fallback) const {
@@ -952,6 +996,12 @@ class Reader {
         sd.damping = number(e, "damping", 0.0);
         sd.free_length = number(e, "free_length", 0.0);
         sd.degressivity = number(e, "damping_degressivity", 0.0);
+        sd.spring_law = curve(e->FirstChildElement("force_deflection"), "extension");
+        sd.damper_law = curve(e->FirstChildElement("force_velocity"), "rate");
+        if (!sd.spring_law.empty() && e->Attribute("stiffness"))
+          throw InputError(at(e), "spring_damper '" + sd.name + "' has both 'stiffness' and <force_deflection>; give one");
+        if (!sd.damper_law.empty() && (e->Attribute("damping") || e->Attribute("damping_degressivity")))
+          throw InputError(at(e), "spring_damper '" + sd.name + "' has both 'damping' and <force_velocity>; give one");
         spec.spring_dampers.push_back(sd);
       } else if (tag == "bump_stop") {
         BumpStopSpec bs;

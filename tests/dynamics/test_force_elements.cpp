@@ -291,6 +291,87 @@ TEST(ForceElements, SpringForceIsMinusTheGradientOfItsPotential) {
   print_measured("springs (8 poses)", worst);
 }
 
+// Spring laws from data sheets (model/curve.hpp): a hardening table with a kink at zero and a
+// cubic polynomial, each the gradient of its exact integral at random poses (the same budget as
+// above; the poses put no extension within h of a table row).
+TEST(ForceElements, SpringLawsAreMinusTheGradientOfTheirPotential) {
+  const Model m = test::build(test::robot(
+      "  <link name=\"world\"/>\n" + offset_link("a") + offset_link("b", "-0.04 0.02 0.06", "-0.5 0.1 0.2") + floating("a") +
+      floating("b") +
+      R"(  <spring_damper name="ab" free_length="0.5">
+    <predecessor link="a"><origin xyz="0.1 0.2 -0.05"/></predecessor>
+    <successor link="b"><origin xyz="-0.15 0.05 0.1"/></successor>
+    <force_deflection table="-0.3 -2000 -0.1 -500 0 0 0.05 400 0.2 3000"/>
+  </spring_damper>
+  <spring_damper name="ga" free_length="0.8">
+    <predecessor link="world"><origin xyz="0.2 -0.1 0.3"/></predecessor>
+    <successor link="a"><origin xyz="-0.1 0.1 0.2"/></successor>
+    <force_deflection polynomial="1500 -300 8000"/>
+  </spring_damper>
+)"));
+  const Effects e = make_effects(m, scene_with({"springs"}));
+  Perturbation rng(556);
+  FdReport worst;
+  for (int rep = 0; rep < 8; ++rep) {
+    VecX q(m.nq());
+    for (int b = 0; b < m.nb(); ++b) set_body_pose(q, b, {random_rotation(rng), Vec3(rng.uniform(), rng.uniform(), rng.uniform())});
+    worst.merge(expect_force_is_minus_gradient(m, e, q));
+  }
+  print_measured("spring laws: table and cubic (8 poses)", worst);
+}
+
+TEST(Curve, PolynomialAndTableValuesSlopesAndIntegrals) {
+  Curve p;
+  p.kind = Curve::Kind::Polynomial;
+  p.c = {1500, -300, 8000};
+  for (double x : {-0.4, -0.05, 0.0, 0.1, 0.7}) {
+    EXPECT_NEAR(p.value(x), 1500 * x - 300 * x * x + 8000 * x * x * x, 1e-12 * (1 + std::abs(p.value(x))));
+    EXPECT_NEAR(p.derivative(x), 1500 - 600 * x + 24000 * x * x, 1e-12 * 24000);
+    EXPECT_NEAR(p.integral(x), 750 * x * x - 100 * x * x * x + 2000 * x * x * x * x, 1e-12 * 1000);
+  }
+  Curve t;
+  t.kind = Curve::Kind::Table;
+  t.x = {-0.3, -0.1, 0.0, 0.05, 0.2};
+  t.y = {-2000, -500, 0, 400, 3000};
+  EXPECT_EQ(t.value(0.05), 400.0);
+  EXPECT_DOUBLE_EQ(t.value(0.1), 400 + 2600.0 / 0.15 * 0.05);
+  EXPECT_DOUBLE_EQ(t.value(0.5), 3000 + 2600.0 / 0.15 * 0.3) << "beyond the last row: along the last segment";
+  EXPECT_DOUBLE_EQ(t.value(-0.5), -2000 - 7500.0 * 0.2) << "before the first row: along the first segment";
+  EXPECT_DOUBLE_EQ(t.derivative(0.01), 8000.0);
+  // The integral against the trapezoid rule on a fine grid (exact on a piecewise-linear F whose
+  // rows are grid points: the grid step 1e-3 divides every row).
+  for (double x : {-0.45, -0.2, 0.03, 0.2, 0.31}) {
+    const int n = static_cast<int>(std::lround(std::abs(x) / 1e-3));
+    double v = 0;
+    for (int i = 0; i < n; ++i) {
+      const double a = std::copysign(i * 1e-3, x), b = std::copysign((i + 1) * 1e-3, x);
+      v += 0.5 * (t.value(a) + t.value(b)) * (b - a);
+    }
+    EXPECT_NEAR(t.integral(x), v, 1e-9) << x;
+  }
+  EXPECT_EQ(t.integral(0.0), 0.0);
+}
+
+TEST(ForceElements, SpringLawInputErrorsNameTheElement) {
+  auto error = [](const std::string& law, const std::string& attrs = "") {
+    try {
+      test::build(test::robot("  <link name=\"world\"/>\n" + offset_link("a") + floating("a") + "  <spring_damper name=\"s\"" + attrs +
+                              R"( free_length="0.5"><predecessor link="world"/><successor link="a"/>)" + law + "</spring_damper>\n"));
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error("<force_deflection/>").find("needs exactly one of 'polynomial'"), std::string::npos);
+  EXPECT_NE(error(R"(<force_deflection table="0 0 1"/>)").find("needs pairs 'extension force', at least two, not 3 numbers"), std::string::npos);
+  EXPECT_NE(error(R"(<force_deflection table="0 0 0 1"/>)").find("the extension values must increase (row 2)"), std::string::npos);
+  EXPECT_NE(error(R"(<force_velocity polynomial="1 x"/>)").find("must be finite numbers, not 'x'"), std::string::npos);
+  EXPECT_NE(error(R"(<force_deflection polynomial="100"/>)", R"( stiffness="100")").find("both 'stiffness' and <force_deflection>"),
+            std::string::npos);
+  EXPECT_NE(error(R"(<force_velocity table="-1 -10 1 10"/>)", R"( damping="3")").find("both 'damping' and <force_velocity>"), std::string::npos);
+  EXPECT_EQ(error(R"(<force_velocity table="-1 -10 1 10"/>)"), "");
+}
+
 // ---------------------------------------------------------------------------------------------
 // 2. Degressive damper: tension c·ℓ̇/(1 + d|ℓ̇|)
 
@@ -326,6 +407,25 @@ TEST(ForceElements, DegressiveDamperFollowsItsRateLaw) {
         EXPECT_NEAR(Q(0), -4000 * rate, 1e-9) << "d = 0 is the linear law";  // ≤ 1.2e4 N, rounding ~1e-12
       }
     }
+  }
+}
+
+// A degressive damper from its data sheet (force_velocity table, asymmetric between
+// bump and rebound): the tension at each rate is the table's, linear between rows.
+TEST(ForceElements, DamperTableFollowsItsRows) {
+  std::string xml = damper_slider(0.0);
+  xml.replace(xml.find(R"( stiffness="0" damping="4000" damping_degressivity="0.000000")"),
+              std::string(R"( stiffness="0" damping="4000" damping_degressivity="0.000000")").size(), "");
+  xml.replace(xml.find("</spring_damper>"), 0, R"(<force_velocity table="-1 -1800 -0.1 -900 0 0 0.1 400 1 1200"/>)");
+  const Model m = test::build(xml);
+  ASSERT_FALSE(m.spring_dampers[0].damper_law.empty());
+  const Effects e = make_effects(m, scene_with({"dampers"}));
+  const VecX q = forward_kinematics(m, {{"slide", 0.2}});
+  for (const auto& [rate, tension] : std::vector<std::pair<double, double>>{
+           {-2.0, -1800 - 1000.0 * 1.0}, {-0.1, -900}, {-0.05, -450}, {0.0, 0.0}, {0.1, 400}, {0.55, 800}, {1.0, 1200}}) {
+    VecX v = VecX::Zero(m.ngc());
+    v(0) = rate;
+    EXPECT_NEAR(element_forces(m, e, q, v)(0), -tension, 1e-9) << "rate " << rate;  // interpolation: rounding of ≤ 3e3 N
   }
 }
 
