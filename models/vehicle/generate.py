@@ -181,10 +181,11 @@ ARB_REAR = 57690.0  # N/m equivalent [D]
 # §8 tyres
 TIRE = {
     "front": dict(radius=0.3186, width=0.225, kz=310526.0, pn=3089.1, c1=87137.0, c2=157052.0, cslip=156000.0,
-                  fym=3423.0),
+                  fym=3423.0, fxm=3805.0, ua_calpha=115000.0),
     "rear": dict(radius=0.31785, width=0.255, kz=357859.0, pn=3285.2, c1=84164.0, c2=153729.0, cslip=139000.0,
-                 fym=3637.0),
+                 fym=3637.0, fxm=4031.0, ua_calpha=101500.0),
 }
+UA_RELAXATION = 0.6  # m, REL_LEN_LAT [D from PAC2002 PTY1] (8.3)
 RIM_RADIUS = 0.2286
 PACEJKA = dict(fz0=3928.5, pcy1=1.3507, pdy1=1.0489, pdy2=-0.18033, pey1=-0.00747, pey2=-0.00632, pky1=-21.92,
                pky2=2.0012)
@@ -363,8 +364,10 @@ class Counter:
 
 
 def build_urdf(variant):
-    """variant 20: tie rods as bodies; 18: front tie rods as distance loops."""
-    assert variant in (18, 20)
+    """variant 20: tie rods as bodies; 18: front tie rods as distance loops; 22: the 18-body model with
+    the four wheels as bodies on revolute spin joints (spinning wheels)."""
+    assert variant in (18, 20, 22)
+    spin = variant == 22
     cnt = Counter()
     cnt.add("prismatic")  # the rack tree joint
     links, joints, loops, forces = [], [], [], []
@@ -410,7 +413,7 @@ def build_urdf(variant):
         lca, knu, whl, strut, tie = pre + "_lca", pre + "_knuckle", pre + "_wheel", pre + "_strut", pre + "_tierod"
         u_dn = unit(sub(P["STRUT_U"], P["STRUT_C"]))  # strut line, top -> bottom
         lca_axis = unit(sub(P["LCA_B"], P["LCA_F"]))
-        bodies += [lca, knu, strut] + ([tie] if variant == 20 else [])
+        bodies += [lca, knu, strut] + ([tie] if variant == 20 else []) + ([whl] if spin else [])
 
         links.append(link(lca, "lca", s, [
             cyl(P["LCA_F"], P["LCA_U"], 0.016, "steel"),
@@ -453,9 +456,16 @@ def build_urdf(variant):
                "       On the right the mirrored spin line is (0, -cos, sin); the wheel frame is kept right-handed with x\n"
                "       forward, so its y axis is the same line pointing inward, (0, cos, -sin) = Rx(-2deg) y: roll = -0.0349066.\n"
                "       Every wheel frame thus has x forward and y ~ +y_C; the wheel meshes are symmetric about their x-z plane. -->")
-        joints.append(("%s\n" % cmt if s > 0 else "") +
-                      '  <joint name="%s_weld" type="fixed"><parent link="%s"/><child link="%s"/>'
-                      '<origin xyz="%s" rpy="%s 0 0"/></joint>' % (whl, knu, whl, v3(P["SPINDLE"]), fmt(roll)))
+        if spin:
+            joints.append(("%s\n  <!-- Spinning wheels: a revolute spin joint about the wheel frame's y (the spin axis, pointing\n"
+                           "       left on both sides), q > 0 rolling forward. -->\n" % cmt if s > 0 else "") +
+                          '  <joint name="%s_spin" type="continuous"><parent link="%s"/><child link="%s"/>'
+                          '<origin xyz="%s" rpy="%s 0 0"/><axis xyz="0 1 0"/></joint>' % (whl, knu, whl, v3(P["SPINDLE"]), fmt(roll)))
+            cnt.add("revolute")
+        else:
+            joints.append(("%s\n" % cmt if s > 0 else "") +
+                          '  <joint name="%s_weld" type="fixed"><parent link="%s"/><child link="%s"/>'
+                          '<origin xyz="%s" rpy="%s 0 0"/></joint>' % (whl, knu, whl, v3(P["SPINDLE"]), fmt(roll)))
 
         # loops
         loops.append("  <!-- %s: LCA revolute about LCA_F->LCA_B at their midpoint; ball at LCA_U -->" % pre)
@@ -510,7 +520,7 @@ def build_urdf(variant):
         pre = "r" + side
         uca, lat, toe, rad, car, whl = (pre + "_uca", pre + "_lateral", pre + "_toe", pre + "_radius", pre + "_carrier",
                                         pre + "_wheel")
-        bodies += [uca, lat, toe, rad, car]
+        bodies += [uca, lat, toe, rad, car] + ([whl] if spin else [])
         uca_axis = unit(sub(P["UA_B"], P["UA_F"]))
         tl = sub(P["TL_U"], P["TL_C"])
         t_seat = dot(sub(P["SPRING_L"], P["TL_C"]), tl) / dot(tl, tl)
@@ -549,9 +559,16 @@ def build_urdf(variant):
             "  </link>"]))
         for b in (uca, lat, toe, rad, car):
             joints.append(floating_child(b, b))
-        joints.append(("  <!-- Rear camber and toe 0 [S]: the wheel frame is C-parallel at SPINDLE. -->\n" if s > 0 else "") +
-                      '  <joint name="%s_weld" type="fixed"><parent link="%s"/><child link="%s"/>'
-                      '<origin xyz="%s" rpy="0 0 0"/></joint>' % (whl, car, whl, v3(P["SPINDLE"])))
+        if spin:
+            joints.append(("  <!-- Rear camber and toe 0 [S]: the wheel frame is C-parallel at SPINDLE; spin about its y. -->\n"
+                           if s > 0 else "") +
+                          '  <joint name="%s_spin" type="continuous"><parent link="%s"/><child link="%s"/>'
+                          '<origin xyz="%s" rpy="0 0 0"/><axis xyz="0 1 0"/></joint>' % (whl, car, whl, v3(P["SPINDLE"])))
+            cnt.add("revolute")
+        else:
+            joints.append(("  <!-- Rear camber and toe 0 [S]: the wheel frame is C-parallel at SPINDLE. -->\n" if s > 0 else "") +
+                          '  <joint name="%s_weld" type="fixed"><parent link="%s"/><child link="%s"/>'
+                          '<origin xyz="%s" rpy="0 0 0"/></joint>' % (whl, car, whl, v3(P["SPINDLE"])))
 
         loops.append("  <!-- %s: upper A-arm revolute about UA_F->UA_B at their midpoint; ball at UA_U -->" % pre)
         loops.append(loop(pre + "_uca_pivot", "revolute", "chassis", uca, mid(P["UA_F"], P["UA_B"]), axis=uca_axis))
@@ -622,7 +639,11 @@ def build_urdf(variant):
                   "       (8 allows 1000-3000; TMeasy has 186.5/191.3); cornering: TMeasy dfy0 at pn / 2pn with the quadratic\n"
                   "       load rule [S]; bilinear mu 1.1 = TMeasy fym/pn = 1.108 (front) / 1.107 (rear) [D]; Fiala umax/umin\n"
                   "       1.0/0.8 [A], cslip = TMeasy dfx0 at the static load [D]; Pacejka PAC2002 pure lateral of the Chrono\n"
-                  "       Sedan 245/40 R18 (fz0 = FNOMIN*LFZO) [S], one set for both axles [A]. -->")
+                  "       Sedan 245/40 R18 (fz0 = FNOMIN*LFZO) [S], one set for both axles [A]; UA: the set of 8.3 [D/A]\n"
+                  "       (CALPHA, CSLIP, UMAX/UMIN, REL_LEN_LAT as relaxation_length)." +
+                  ("\n       Spinning wheels: <longitudinal> F_x = stiffness * kappa up to mu * F_z for the pure-lateral laws;\n"
+                   "       stiffness = TMeasy dfx0 at the static load [D], mu = TMeasy fxm/pn = 1.232 / 1.227 [D]." if spin else "") +
+                  " -->")
     for name, whl, key in (("fl", "fl_wheel", "front"), ("fr", "fr_wheel", "front"), ("rl", "rl_wheel", "rear"),
                            ("rr", "rr_wheel", "rear")):
         t = TIRE[key]
@@ -636,18 +657,25 @@ def build_urdf(variant):
             '    <bilinear mu="1.1"/>',
             '    <fiala umax="1.0" umin="0.8" cslip="%s"/>' % fmt(t["cslip"]),
             '    <pacejka %s/>' % " ".join('%s="%s"' % (k, fmt(v)) for k, v in PACEJKA.items()),
+            '    <ua calpha="%s" cslip="%s" umax="1.0" umin="0.8" relaxation_length="%s"/>'
+            % (fmt(t["ua_calpha"]), fmt(t["cslip"]), fmt(UA_RELAXATION)),
+        ] + (['    <longitudinal stiffness="%s" mu="%s"/>' % (fmt(t["cslip"]), fmt(round(t["fxm"] / t["pn"], 2)))]
+             if spin else []) + [
             '  </tire>']))
 
     # --- counts
     assert len(bodies) == variant, (len(bodies), bodies)
     ngc = 6 * len(bodies)
     rows = cnt.rows() + 1  # + the steering driver row
-    expected = {20: 110, 18: 98}[variant]
+    expected = {20: 110, 18: 98, 22: 118}[variant]
     assert rows == expected, (rows, cnt.n)
 
     order = ["prismatic", "revolute", "spherical", "universal", "distance"]
     tally = ", ".join("%s %d x %d" % (t, cnt.n[t], ROWS[t]) for t in order if t in cnt.n)
-    if variant == 20:
+    if spin:
+        variant_text = ("22 bodies: vehicle_18.urdf (massless front tie rods) with the four wheels as bodies on revolute\n"
+                        "     spin joints (continuous, about the wheel frame's y) at SPINDLE: spinning wheels, 4 x 5 more rows.")
+    elif variant == 20:
         variant_text = ("20 bodies: chassis, steering rack; per front side LCA, knuckle (+ wheel, welded), strut, tie rod;\n"
                         "     per rear side upper A-arm, lateral link, toe link, radius link, carrier (+ wheel, welded).")
     else:
@@ -668,7 +696,8 @@ def build_urdf(variant):
         "     (origin at the front-axle wheel-centre point at design ride height, axes as the road) is 0.305 m above",
         "     it. Every other link's frame coincides with C at the design pose (floating joints with identity origin,",
         "     the rack a prismatic joint), so inertial origins, visuals and loop origins are written in C",
-        "     coordinates; the wheel links are welded to knuckle/carrier at SPINDLE (wheel frame, spin axis y).",
+        "     coordinates; the wheel links are %s knuckle/carrier at SPINDLE (wheel frame, spin axis y)."
+        % ("joined by revolute spin joints to" if spin else "welded to"),
         "     Right side = left side mirrored (y -> -y; Ixy, Iyz change sign).",
         "",
         "     %s" % variant_text,
@@ -676,7 +705,7 @@ def build_urdf(variant):
         % (tally, rows, ngc, ngc - rows),
         "     Force elements: strut spring-dampers and bump stops (front), springs and dampers (rear), anti-roll",
         "     bars, four tyres. -->",
-        '<robot name="%s">' % ("vehicle" if variant == 20 else "vehicle_18"),
+        '<robot name="%s">' % {20: "vehicle", 18: "vehicle_18", 22: "vehicle_spin"}[variant],
     ])
     mats = "\n".join('  <material name="%s"><color rgba="%s"/></material>' % (n, " ".join(fmt(c) for c in rgba))
                      for n, rgba in MATERIALS)
@@ -1061,7 +1090,7 @@ def write_meshes():
 def main():
     check_inertias()
     out = {}
-    for variant, fname in ((20, "vehicle.urdf"), (18, "vehicle_18.urdf")):
+    for variant, fname in ((20, "vehicle.urdf"), (18, "vehicle_18.urdf"), (22, "vehicle_spin.urdf")):
         text, cnt, ngc, rows = build_urdf(variant)
         with open(os.path.join(HERE, fname), "w", newline="\n") as fh:
             fh.write(text)

@@ -469,7 +469,8 @@
        (8 allows 1000-3000; TMeasy has 186.5/191.3); cornering: TMeasy dfy0 at pn / 2pn with the quadratic
        load rule [S]; bilinear mu 1.1 = TMeasy fym/pn = 1.108 (front) / 1.107 (rear) [D]; Fiala umax/umin
        1.0/0.8 [A], cslip = TMeasy dfx0 at the static load [D]; Pacejka PAC2002 pure lateral of the Chrono
-       Sedan 245/40 R18 (fz0 = FNOMIN*LFZO) [S], one set for both axles [A]. -->
+       Sedan 245/40 R18 (fz0 = FNOMIN*LFZO) [S], one set for both axles [A]; UA: the set of 8.3 [D/A]
+       (CALPHA, CSLIP, UMAX/UMIN, REL_LEN_LAT as relaxation_length). -->
   <tire name="fl" link="fl_wheel" radius="0.3186" width="0.225">
     <origin xyz="0 0 0"/>
     <axis xyz="0 1 0"/>
@@ -479,6 +480,7 @@
     <bilinear mu="1.1"/>
     <fiala umax="1.0" umin="0.8" cslip="156000"/>
     <pacejka fz0="3928.5" pcy1="1.3507" pdy1="1.0489" pdy2="-0.18033" pey1="-0.00747" pey2="-0.00632" pky1="-21.92" pky2="2.0012"/>
+    <ua calpha="115000" cslip="156000" umax="1.0" umin="0.8" relaxation_length="0.6"/>
   </tire>
   <tire name="fr" link="fr_wheel" radius="0.3186" width="0.225">
     <origin xyz="0 0 0"/>
@@ -489,6 +491,7 @@
     <bilinear mu="1.1"/>
     <fiala umax="1.0" umin="0.8" cslip="156000"/>
     <pacejka fz0="3928.5" pcy1="1.3507" pdy1="1.0489" pdy2="-0.18033" pey1="-0.00747" pey2="-0.00632" pky1="-21.92" pky2="2.0012"/>
+    <ua calpha="115000" cslip="156000" umax="1.0" umin="0.8" relaxation_length="0.6"/>
   </tire>
   <tire name="rl" link="rl_wheel" radius="0.31785" width="0.255">
     <origin xyz="0 0 0"/>
@@ -499,6 +502,7 @@
     <bilinear mu="1.1"/>
     <fiala umax="1.0" umin="0.8" cslip="139000"/>
     <pacejka fz0="3928.5" pcy1="1.3507" pdy1="1.0489" pdy2="-0.18033" pey1="-0.00747" pey2="-0.00632" pky1="-21.92" pky2="2.0012"/>
+    <ua calpha="101500" cslip="139000" umax="1.0" umin="0.8" relaxation_length="0.6"/>
   </tire>
   <tire name="rr" link="rr_wheel" radius="0.31785" width="0.255">
     <origin xyz="0 0 0"/>
@@ -509,5 +513,6 @@
     <bilinear mu="1.1"/>
     <fiala umax="1.0" umin="0.8" cslip="139000"/>
     <pacejka fz0="3928.5" pcy1="1.3507" pdy1="1.0489" pdy2="-0.18033" pey1="-0.00747" pey2="-0.00632" pky1="-21.92" pky2="2.0012"/>
+    <ua calpha="101500" cslip="139000" umax="1.0" umin="0.8" relaxation_length="0.6"/>
   </tire>
 </robot>

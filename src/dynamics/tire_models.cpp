@@ -11,6 +11,7 @@ std::optional<TireModel> tire_model_from_string(std::string_view s) {
   if (s == "bilinear") return TireModel::Bilinear;
   if (s == "fiala") return TireModel::Fiala;
   if (s == "pacejka") return TireModel::Pacejka;
+  if (s == "ua") return TireModel::UA;
   return std::nullopt;
 }
 
@@ -20,6 +21,7 @@ std::string_view to_string(TireModel m) {
     case TireModel::Bilinear: return "bilinear";
     case TireModel::Fiala: return "fiala";
     case TireModel::Pacejka: return "pacejka";
+    case TireModel::UA: return "ua";
   }
   return "unknown";
 }
@@ -63,6 +65,39 @@ double fiala_mu(const TireParams& p, double tan_alpha, double kappa) {
   return p.umax - (p.umax - p.umin) * s;
 }
 
+// F_x of the pure-lateral laws on a spinning wheel: linear in κ up to the friction cap μ_x F_z.
+double pure_longitudinal(const TireParams& p, double fz, double kappa) {
+  if (!(p.long_stiffness > 0.0)) return 0.0;
+  return sign(kappa) * std::min(p.long_stiffness * std::abs(kappa), std::max(0.0, p.long_mu * fz));
+}
+
+// UA combined-slip forces (header), signed.
+TireForce ua_force(const TireParams& p, double fz, double alpha, double kappa) {
+  TireForce f;
+  const double Ss = kappa < 0.0 ? std::min(1.0, -kappa) : kappa / (1.0 + kappa);
+  const double Sa = (kappa > 0.0 ? 1.0 - Ss : 1.0) * std::abs(std::tan(alpha));
+  const double mu = p.ua_umax - (p.ua_umax - p.ua_umin) * std::min(1.0, std::hypot(Ss, Sa));
+  if (!(mu > 0.0)) return f;
+  const double muFz = mu * fz;
+  const double fxi = p.ua_cslip * Ss, feta = p.ua_calpha * Sa;
+  const double e = std::hypot(fxi, feta);
+  if (!(e > 0.0)) return f;
+  const double c = fxi / e, s = feta / e;
+  const double ln = 1.0 - e / (3.0 * muFz);
+  double Fxi, Feta;
+  if (ln > 0.0) {
+    const double slide = muFz * (1.0 - 3.0 * ln * ln + 2.0 * ln * ln * ln);
+    Fxi = fxi * ln * ln + slide * c;
+    Feta = feta * ln * ln + slide * s;
+  } else {
+    Fxi = muFz * c;
+    Feta = muFz * s;
+  }
+  f.fx = sign(kappa) * Fxi;
+  f.fy = -sign(alpha) * Feta;
+  return f;
+}
+
 }  // namespace
 
 double cornering_stiffness(TireModel m, const TireParams& p, double fz) {
@@ -76,6 +111,7 @@ double cornering_stiffness(TireModel m, const TireParams& p, double fz) {
       const Pac2002 c = pac2002(p, fz);
       return c.valid ? c.Ky : 0.0;
     }
+    case TireModel::UA: return p.ua_umax > 0.0 ? std::max(0.0, p.ua_calpha) : 0.0;
   }
   return 0.0;
 }
@@ -126,7 +162,9 @@ TireForce tire_force(TireModel m, const TireParams& p, double fz, double alpha, 
       f.fy = -s * c.D * std::sin(c.C * std::atan(Ba - c.E * (Ba - std::atan(Ba))));
       break;
     }
+    case TireModel::UA: return ua_force(p, fz, alpha, kappa);
   }
+  if (m != TireModel::Fiala) f.fx = pure_longitudinal(p, fz, kappa);
   return f;
 }
 

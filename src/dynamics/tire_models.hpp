@@ -35,7 +35,25 @@
 //   and the sign is the ISO one above, whatever the sign of PKY1. |F_y| ≤ D. Where μ_y ≤ 0 (a
 //   load far above F_z0′, F_z0′(1 − PDY1/PDY2) ≈ 26.8 kN for the Sedan set) the force is zero.
 //
-// Only Fiala has F_x and M_z; the other laws are pure lateral (F_x = M_z = 0) and ignore κ.
+// UA (University of Arizona, Gim & Nikravesh; ADAMS/Tire's UA; §8.3), combined κ and α, zero
+// camber (S_γ = 0: the laws take no camber), constant stiffnesses K_s = cslip, K_α = calpha:
+//   S_s = |κ| in braking (κ < 0), κ/(1 + κ) in traction (κ > 0)   (RecurDyn's s with ISO κ)
+//   S_α = |tan α| in braking, (1 − S_s)|tan α| in traction
+//   μ = U_max − (U_max − U_min)·min(1, √(S_s² + S_α²))
+//   l_n = 1 − √((K_s S_s)² + (K_α S_α)²)/(3μF_z)          (normalised adhesion length)
+//   l_n > 0:  F_ξ = K_s S_s l_n² + μF_z cosθ (1 − 3l_n² + 2l_n³),  F_η likewise with K_α S_α, sinθ
+//             (cosθ, sinθ = K_s S_s, K_α S_α over their hypot)
+//   l_n ≤ 0:  (F_ξ, F_η) = μF_z (cosθ, sinθ)                 (the whole patch slides)
+//   F_x = sign κ·F_ξ,  F_y = −sign α·F_η,  M_z = 0.
+//   For κ = 0 this is Fiala's F_y exactly (K_αS_α l_n² + μF_z(1 − 3l_n² + 2l_n³) = μF_z(1 − l_n³));
+//   dF_y/dα = −K_α and dF_x/dκ = K_s at zero slip; |F| ≤ μF_z. The first-order lateral relaxation
+//   (σ dα′/dt + |V_x| α′ = |V_x| α, σ = relaxation length) is a state of the tyre effect
+//   (tires.hpp); this function takes the slip angle it is given.
+//
+// Longitudinal force of the pure-lateral laws (linear, bilinear, Pacejka) when the wheel spins
+// (κ ≠ 0 only then): F_x = sign κ·min(C_x|κ|, μ_x F_z) with C_x = long_stiffness, μ_x = long_mu
+// (no combined-slip coupling: F_y does not see κ). long_stiffness = 0: F_x = 0.
+// Fiala and UA have M_z and F_x as above; the other laws have M_z = 0.
 #pragma once
 
 #include <optional>
@@ -43,9 +61,9 @@
 
 namespace loopsim {
 
-enum class TireModel { Linear, Bilinear, Fiala, Pacejka };
+enum class TireModel { Linear, Bilinear, Fiala, Pacejka, UA };
 
-// "linear", "bilinear", "fiala", "pacejka" (exact spelling); nullopt for anything else.
+// "linear", "bilinear", "fiala", "pacejka", "ua" (exact spelling); nullopt for anything else.
 std::optional<TireModel> tire_model_from_string(std::string_view s);
 std::string_view to_string(TireModel m);
 
@@ -60,13 +78,17 @@ struct TireParams {
   // PAC2002 pure lateral; fz0 = F_z0′ = FNOMIN·LFZO (N). Pacejka throws without has_pacejka.
   bool has_pacejka = false;
   double fz0 = 0, pcy1 = 0, pdy1 = 0, pdy2 = 0, pey1 = 0, pey2 = 0, pky1 = 0, pky2 = 0;
+  // UA: K_α (N/rad), K_s (N), friction at zero / full slip; relaxation length σ (m, 0: none).
+  double ua_calpha = 0, ua_cslip = 0, ua_umax = 1.0, ua_umin = 0.8, ua_relaxation = 0;
+  // Longitudinal force of linear, bilinear and Pacejka on a spinning wheel.
+  double long_stiffness = 0, long_mu = 1.0;
 };
 
 // C_α(F_z) of the quadratic rule (N/rad), ≥ 0; 0 for F_z ≤ 0 or p_n ≤ 0.
 double tmeasy_cornering_stiffness(const TireParams& p, double fz);
 
 // |dF_y/dα| at α = 0 (N/rad), ≥ 0: C_α(F_z) for linear, bilinear (0 if μ ≤ 0) and Fiala (0 if
-// U_max ≤ 0); K_y for Pacejka (0 where μ_y ≤ 0). 0 for F_z ≤ 0. Throws as tire_force does.
+// U_max ≤ 0); K_y for Pacejka (0 where μ_y ≤ 0); K_α for UA (0 if U_max ≤ 0). 0 for F_z ≤ 0. Throws as tire_force does.
 double cornering_stiffness(TireModel m, const TireParams& p, double fz);
 
 struct TireForce {

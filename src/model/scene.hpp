@@ -51,8 +51,12 @@ struct VehicleSettings {
 
 // `tires`: the tyre force law for every <tire> of the model, and the road (the plane z = road_height).
 struct TireSettings {
-  std::string model = "fiala";         // linear | bilinear | fiala | pacejka
+  std::string model = "fiala";         // linear | bilinear | fiala | pacejka | ua
   double road_height = 0.0;            // m, world z of the flat road
+  // Total brake torque (t s, N m ≥ 0), linear between rows, on the spinning wheels (front axle
+  // brake_front_share of it, the rest on the rear; split evenly left/right). Empty: no brakes.
+  std::vector<std::pair<double, double>> brake_torque;
+  double brake_front_share = 0.6;
   SourceLocation where;
 };
 

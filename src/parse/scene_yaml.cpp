@@ -33,12 +33,12 @@ const Keys kSceneKeys = {"model",    "loops", "base", "duration",      "gravity"
 const Keys kLimitKeys = {"max_steps", "max_rows", "max_frames"};
 const Keys kInitialKeys = {"joints", "hold", "velocity"};
 const Keys kVehicleKeys = {"chassis"};
-const Keys kTireKeys = {"model", "road_height"};
+const Keys kTireKeys = {"model", "road_height", "brake_torque_n_m", "brake_front_share"};
 const Keys kSteeringKeys = {"driver", "ratio", "linkage_gain_deg_per_mm", "handwheel_deg"};
 const Keys kSpeedControlKeys = {"speed_km_h", "speed_m_s", "kp", "ki", "driven"};
 const Keys kAeroKeys = {"cd_area", "density"};
 const Keys kEquilibriumKeys = {"enabled", "tolerance", "max_iterations"};
-const Keys kTireModels = {"linear", "bilinear", "fiala", "pacejka"};
+const Keys kTireModels = {"linear", "bilinear", "fiala", "pacejka", "ua"};
 const Keys kReferenceKeys = {"output", "columns", "values", "file", "source"};
 const Keys kReferenceOutputs = {"bodies", "joints", "points", "channels"};
 const Keys kJointInitialKeys = {"position", "velocity"};
@@ -334,6 +334,16 @@ class Reader {
         for (const Entry& v : map(e.value, &kTireKeys, "a map of tyre settings").entries) {
           if (v.name() == "model") s.tires.model = choice(v.value, "tyre model", kTireModels);
           if (v.name() == "road_height") s.tires.road_height = number(v.value);
+          if (v.name() == "brake_torque_n_m") {
+            s.tires.brake_torque = load_table(v.value);
+            for (const auto& row : s.tires.brake_torque)
+              if (!(row.second >= 0.0)) fail(v.value, quote(v.value.path) + " needs brake torques >= 0 (N m; the brake opposes the spin)");
+          }
+          if (v.name() == "brake_front_share") {
+            s.tires.brake_front_share = number(v.value);
+            if (!(s.tires.brake_front_share >= 0.0 && s.tires.brake_front_share <= 1.0))
+              fail(v.value, quote(v.value.path) + " must be in [0, 1]");
+          }
         }
         s.tires.where = where(e);
       } else if (key == "steering") {

@@ -24,6 +24,13 @@ const std::vector<std::string>& VehicleChannels::columns() {
         std::snprintf(buf, sizeof buf, q, w);
         c.push_back(buf);
       }
+    // Appended after the lateral set (older readers index the columns above by position).
+    for (const char* w : kWheels)
+      for (const char* q : {"fx_%s_n", "slip_ratio_%s"}) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, q, w);
+        c.push_back(buf);
+      }
     return c;
   }();
   return cols;
@@ -81,11 +88,17 @@ std::vector<double> VehicleChannels::evaluate(double t, const VecX& q, const Vec
                              handwheel_.at(t).value,
                              rack_joint_ >= 0 ? joint_coordinate(model_, rack_joint_, q, std::numeric_limits<double>::quiet_NaN())
                                               : std::numeric_limits<double>::quiet_NaN()};
+  std::vector<TireContact> contacts;
   for (int k : tires_) {
-    const TireContact c = tire_contact(model_, *effects_.tires, k, q, v, tire_drive_force(effects_, k, q, v, z));
+    contacts.push_back(tire_contact(model_, *effects_.tires, k, q, v, tire_drive_force(effects_, k, q, v, z), &z));
+    const TireContact& c = contacts.back();
     row.push_back(c.fz);
     row.push_back(c.alpha * kDeg);
     row.push_back(c.force.fy);
+  }
+  for (const TireContact& c : contacts) {
+    row.push_back(c.force.fx);
+    row.push_back(c.kappa);
   }
   return row;
 }

@@ -7,7 +7,10 @@
 //   sideslip_deg             atan2(V·y_h, V·x_h) of the COM velocity V
 //   speed_m_s                |V| in the road plane
 //   handwheel_deg, rack_m    the steering input and the driven rack coordinate
-//   fz_<w>_n, slip_angle_<w>_deg, fy_<w>_n   per tyre fl, fr, rl, rr (tire_contact, ISO wheel axes)
+//   fz_<w>_n, slip_angle_<w>_deg, fy_<w>_n   per tyre fl, fr, rl, rr (tire_contact, ISO wheel axes;
+//                            the slip angle is the kinematic one, F_y that of the relaxed slip)
+//   fx_<w>_n, slip_ratio_<w>  per tyre, after the above: F_x (with rolling resistance and a welded
+//                            wheel's drive) and κ (0 on a welded wheel)
 // Each sample evaluates the accelerations once more, in its own Dynamics: the simulation's
 // caches and counters are untouched. Rows go to channels.csv (flushed per row) and stay in
 // memory for the end-of-run metrics and plots.
