@@ -196,7 +196,11 @@ TireContact contact(const TireSet& set, int k, const VecX& q, const VecX& v, dou
   c.fz = std::max(0.0, unit.vertical_stiffness * c.deflection - unit.vertical_damping * Vc.dot(n));
   c.in_contact = true;
   c.force = tire_force(set.law, unit.params, c.fz, c.alpha_law, c.kappa);
-  c.force.fx += -unit.rolling_resistance * c.fz * std::tanh(c.vx / kMinSpeed) + (unit.spins() ? 0.0 : drive);
+  c.rolling_resistance = -unit.rolling_resistance * c.fz * std::tanh(c.vx / kMinSpeed);
+  if (unit.spins())
+    c.rolling_moment = c.rolling_resistance * (c.point - C).norm();  // about a, on the wheel: F_x stays the law's
+  else
+    c.force.fx += c.rolling_resistance + drive;
   return c;
 }
 
@@ -239,7 +243,9 @@ void add_tire_forces(const Model& model, const TireSet& set, double t, const Vec
     const TireContact c = tire_contact(model, set, k, q, v, dk, &z);
     if (!c.in_contact) continue;
     const Vec3 F = c.force.fx * c.e_x + c.force.fy * c.e_y + c.fz * c.n;
-    add_world_force(q, Q, tire.body, c.point, F, c.force.mz * c.n);
+    Vec3 M = c.force.mz * c.n;
+    if (unit.spins()) M += c.rolling_moment * (body_pose(q, tire.body).R * tire.axis);
+    add_world_force(q, Q, tire.body, c.point, F, M);
   }
 }
 

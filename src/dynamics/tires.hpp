@@ -25,7 +25,9 @@
 //   α = atan(V_y / max(|V_x|, v_min))    (ISO: F_y = −C_α α for small α; v_min = 0.1 m/s keeps it finite at rest).
 // Vertical force F_z = max(0, k_z δ + c_z δ̇) with δ̇ = −Ċ·n, zero when δ ≤ 0 (no tension).
 // Longitudinal force: rolling resistance −f_r F_z·tanh(V_x / v_min) plus any drive force the
-// speed controller puts on this tyre. The force F = F_x e_x + F_y e_y + F_z n acts at P, M_z
+// speed controller puts on this tyre (welded wheel); on a spinning wheel F_x is the law's at κ and
+// the rolling resistance is the moment of that force at the loaded radius, on the wheel about its
+// spin axis (the road's; a free-rolling wheel then takes κ < 0 and passes −f_r F_z to its axle). The force F = F_x e_x + F_y e_y + F_z n acts at P, M_z
 // about n, all by virtual work on the wheel's body.
 #pragma once
 
@@ -74,7 +76,9 @@ struct TireContact {
   double alpha_law = 0.0;            // rad: the slip angle the law was evaluated at (α′ when relaxed)
   double kappa = 0.0;                // longitudinal slip (0 on a welded wheel)
   double vx = 0.0;                   // m/s along the heading
-  TireForce force;                   // fx includes rolling resistance, and the drive on a welded wheel
+  double rolling_resistance = 0.0;   // −f_r F_z tanh(V_x/v_min) (N): in fx on a welded wheel
+  double rolling_moment = 0.0;       // spinning wheel: rolling_resistance·|P − C| about the spin axis (N m)
+  TireForce force;                   // fx: on a welded wheel with rolling resistance and drive; on a spinning one the law's
 };
 
 // drive: longitudinal force (N) the speed controller puts on this tyre: added to F_x on a welded

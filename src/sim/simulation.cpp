@@ -157,7 +157,7 @@ State Simulation::initial_state() {
     double resistance = 0.0;
     for (int k = 0; k < static_cast<int>(model_.tires.size()); ++k) {
       const TireContact c = tire_contact(model_, *effects_.tires, k, s.q, s.v, 0.0);
-      resistance -= c.force.fx;
+      resistance -= effects_.tires->units[k].spins() ? c.rolling_resistance : c.force.fx;
     }
     s.z(0) = resistance / (effects_.speed_control->total_mass * effects_.speed_control->ki);
   }

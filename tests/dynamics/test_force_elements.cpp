@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
 
 #include "dynamics/body_points.hpp"
 #include "dynamics/constraints.hpp"
@@ -744,6 +745,186 @@ TEST(Tires, GeneralizedForceIsTheContactForceAndAligningMoment) {
   EXPECT_LT((Q.tail<3>() - torque).norm(), 1e-12 * F.norm()) << "Q_θ' = " << Q.tail<3>().transpose() << ", expected "
                                                             << torque.transpose();
 }
+
+// A carrier on a floating joint and a wheel on a continuous spin joint about the carrier's y
+// (the spinning-wheel layout of vehicle_spin.urdf), with the UA and longitudinal groups.
+std::string spinning_wheel_model(double relaxation = 0.5) {
+  return test::robot(R"(  <link name="world"/>
+  <link name="carrier"><inertial><mass value="10"/>
+    <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  <link name="wheel"><inertial><mass value="20"/>
+    <inertia ixx="0.5" ixy="0" ixz="0" iyy="0.9" iyz="0" izz="0.5"/></inertial></link>
+  <joint name="free" type="floating"><parent link="world"/><child link="carrier"/></joint>
+  <joint name="spin" type="continuous"><parent link="carrier"/><child link="wheel"/><axis xyz="0 1 0"/></joint>
+  <tire name="w" link="wheel" radius="0.3" width="0.2">
+    <axis xyz="0 1 0"/>
+    <vertical stiffness="200000" damping="1000"/>
+    <rolling_resistance coefficient="0.015"/>
+    <cornering nominal_load="3000" c1="80000" c2="150000"/>
+    <fiala umax="1.0" umin="0.8" cslip="100000"/>
+    <ua calpha="90000" cslip="100000" umax="1.0" umin="0.8" relaxation_length=")" + std::to_string(relaxation) + R"("/>
+    <longitudinal stiffness="100000" mu="1.2"/>
+  </tire>
+)");
+}
+
+// Carrier and wheel at the pose with the wheel centre at C (identity orientation), both moving at
+// V along x, the wheel spinning at Ω about y relative to the carrier.
+struct SpinState {
+  VecX q, v;
+};
+SpinState spin_state(const Model& m, const Vec3& C, const Vec3& V, double omega) {
+  SpinState s{forward_kinematics(m, {}), VecX::Zero(m.ngc())};
+  for (int b = 0; b < m.nb(); ++b) {
+    set_body_pose(s.q, b, Transform{Mat3::Identity(), C});
+    s.v.segment<3>(6 * b) = V;
+  }
+  s.v(6 * m.links[m.find_link("wheel")].body + 4) = omega;
+  return s;
+}
+
+TEST(Tires, SpinningWheelSlipRatioIsTheRollingSpeedAgainstTheCarriersSpeed) {
+  const Model m = test::build(spinning_wheel_model());
+  const TireSet set = tire_set(m, "fiala");
+  ASSERT_TRUE(set.units[0].spins());
+  const int wheel = m.links[m.find_link("wheel")].body, carrier = m.links[m.find_link("carrier")].body;
+  EXPECT_EQ(set.units[0].carrier, carrier);
+  const double r = 0.28;  // h = 0.28 above the road: δ = 0.02 and the loaded radius |P − C| = 0.28
+  for (double omega : {10.0 / r, 0.0, 12.0 / r, 9.0 / r}) {
+    SCOPED_TRACE("Ω = " + std::to_string(omega));
+    const SpinState s = spin_state(m, Vec3(0, 0, r), Vec3(10, 0.1, 0), omega);
+    const TireContact t = tire_contact(m, set, 0, s.q, s.v, 0.0);
+    ASSERT_TRUE(t.in_contact);
+    // κ = (ΩR − V_x)/|V_x| with R = 0.28, V_x = 10: rounding of O(10) m/s values, 1e-14.
+    EXPECT_NEAR(t.kappa, (omega * r - 10.0) / 10.0, 1e-14);
+    EXPECT_NEAR(t.vx, 10.0, 1e-14);
+    // The spin moves P along e_x only: α is the carrier's, atan(0.1/10).
+    EXPECT_NEAR(t.alpha, std::atan(0.01), 1e-15);
+    EXPECT_NEAR(relative_spin_rate(set, 0, s.q, s.v), omega, 1e-13);
+    // F_x is the law's at κ; the rolling resistance is a moment, not in F_x.
+    EXPECT_EQ(t.force.fx, tire_force(TireModel::Fiala, set.units[0].params, t.fz, t.alpha, t.kappa).fx);
+    EXPECT_NEAR(t.rolling_moment, -0.015 * t.fz * r, 1e-12 * t.fz);
+  }
+  (void)wheel;
+  // The welded wheel keeps κ = 0 however its knuckle turns (vehicle-data §8: free rolling).
+  const Model welded = test::build(wheel_model());
+  const TireSet wset = tire_set(welded, "fiala");
+  EXPECT_FALSE(wset.units[0].spins());
+  VecX q = wheel_pose(welded, Vec3(0, 0, 0.28), 0.0), v = VecX::Zero(welded.ngc());
+  v(0) = 10.0;
+  v(4) = 20.0;
+  EXPECT_EQ(tire_contact(welded, wset, 0, q, v, 0.0).kappa, 0.0);
+}
+
+TEST(Tires, DriveAndBrakeAreTorquesBetweenWheelAndCarrier) {
+  const Model m = test::build(spinning_wheel_model());
+  TireSettings settings;
+  settings.model = "fiala";
+  settings.brake_torque = {{0.0, 0.0}, {1.0, 400.0}};
+  const TireSet set = make_tire_set(m, settings);
+  EXPECT_DOUBLE_EQ(set.units[0].brake_share, 1.0);  // the only braked wheel takes it all
+  const int wheel = m.links[m.find_link("wheel")].body, carrier = m.links[m.find_link("carrier")].body;
+  const SpinState s = spin_state(m, Vec3(0, 0, 0.28), Vec3(10, 0, 0), 1.0);
+  const std::vector<char> driven = {1};
+  auto Q = [&](double t, double drive) {
+    VecX out = VecX::Zero(m.ngc());
+    add_tire_forces(m, set, t, s.q, s.v, VecX(), drive, driven, out);
+    return out;
+  };
+  const VecX base = Q(0.0, 0.0);
+  // Drive 100 N → 100·R = 30 N m about the spin axis (body y, identity pose) on the wheel, the
+  // reaction on the carrier; the contact force is unchanged. Sums of O(100) values: 1e-12.
+  const VecX drive = Q(0.0, 100.0) - base;
+  EXPECT_NEAR(drive(6 * wheel + 4), 30.0, 1e-12);
+  EXPECT_NEAR(drive(6 * carrier + 4), -30.0, 1e-12);
+  EXPECT_NEAR(drive.norm(), std::sqrt(2.0) * 30.0, 1e-12);
+  // Brake at t = 0.5: 200 N m against the relative spin Ω = 1 rad/s, blended by tanh(Ω/0.5).
+  const VecX brake = Q(0.5, 0.0) - base;
+  EXPECT_NEAR(brake(6 * wheel + 4), -200.0 * std::tanh(2.0), 1e-12);
+  EXPECT_NEAR(brake(6 * carrier + 4), 200.0 * std::tanh(2.0), 1e-12);
+  EXPECT_NEAR(brake.norm(), std::sqrt(2.0) * 200.0 * std::tanh(2.0), 1e-12);
+  EXPECT_DOUBLE_EQ(set.brake_at(0.25), 100.0);
+  EXPECT_DOUBLE_EQ(set.brake_at(3.0), 400.0);
+}
+
+TEST(Tires, LawGroupsAndBrakesAreCheckedAgainstTheWheels) {
+  // UA on a tyre without <ua>; a pure-lateral law on a spinning wheel without <longitudinal>;
+  // brakes on a model whose wheels do not spin.
+  const Model welded = test::build(wheel_model());
+  try {
+    tire_set(welded, "ua");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("needs <ua calpha=\"...\"/> for the ua tyre model"), std::string::npos) << e.what();
+  }
+  const Model spinning = test::build(spinning_wheel_model());
+  EXPECT_NO_THROW(tire_set(spinning, "linear"));  // its <longitudinal> is there
+  const Model no_long = test::build([] {
+    std::string xml = spinning_wheel_model();
+    xml.erase(xml.find("    <longitudinal"), std::string("    <longitudinal stiffness=\"100000\" mu=\"1.2\"/>\n").size());
+    return xml;
+  }());
+  EXPECT_THROW(tire_set(no_long, "bilinear"), InputError);
+  EXPECT_NO_THROW(tire_set(no_long, "fiala"));  // Fiala has its own F_x
+  TireSettings braked;
+  braked.model = "fiala";
+  braked.brake_torque = {{0.0, 100.0}};
+  try {
+    make_tire_set(welded, braked);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("needs spinning wheels"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Tires, LateralRelaxationFollowsTheFirstOrderResponse) {
+  // σ α̇′ + |V_x| α′ = |V_x| α at constant V_x = 10 m/s and α = atan(0.02), α′(0) = 0:
+  // α′(t) = α (1 − exp(−V_x t/σ)), σ = 0.5 m (time constant 0.05 s).
+  const Model m = test::build(spinning_wheel_model(0.5));
+  Effects e;
+  e.tires = tire_set(m, "ua");
+  ASSERT_EQ(e.aux_size(), 1);
+  ASSERT_EQ(e.tires->units[0].relaxation_state, 0);
+  const SpinState s = spin_state(m, Vec3(0, 0, 0.28), Vec3(10, 0.2, 0), 10.0 / 0.28);
+  const double alpha = std::atan(0.02), tau = 0.5 / 10.0;
+  VecX z = VecX::Zero(1), zdot, k1, k2, k3, k4;
+  auto f = [&](const VecX& zz) {
+    VecX out;
+    aux_derivative(e, s.q, s.v, zz, out);
+    return out;
+  };
+  const double h = 1e-3;  // RK4 at h/τ = 0.02: global error ~ (h/τ)⁴/120·α ≈ 1e-11 α
+  for (int i = 1; i <= 200; ++i) {
+    k1 = f(z);
+    k2 = f(z + 0.5 * h * k1);
+    k3 = f(z + 0.5 * h * k2);
+    k4 = f(z + h * k3);
+    z += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    if (i % 20 == 0) {
+      const double t = i * h;
+      EXPECT_NEAR(z(0), alpha * (1 - std::exp(-t / tau)), 1e-9 * alpha) << "t = " << t;
+      // The law sees α′; the kinematic α is reported unchanged.
+      const TireContact c = tire_contact(m, *e.tires, 0, s.q, s.v, 0.0, &z);
+      EXPECT_EQ(c.alpha_law, z(0));
+      EXPECT_NEAR(c.alpha, alpha, 1e-15);
+      EXPECT_EQ(c.force.fy, tire_force(TireModel::UA, e.tires->units[0].params, c.fz, z(0), c.kappa).fy);
+    }
+  }
+  // The solver's four-argument form takes z from the last force evaluation at the same (q, v).
+  VecX Q;
+  VecX other_v = s.v;
+  other_v(1) = 0.3;
+  generalized_forces(m, e, 0.0, s.q, other_v, z, Q);
+  EXPECT_THROW(aux_derivative(e, s.q, s.v, zdot), std::logic_error);
+  generalized_forces(m, e, 0.0, s.q, s.v, z, Q);
+  aux_derivative(e, s.q, s.v, zdot);
+  EXPECT_EQ(zdot(0), f(z)(0));
+  // Without a relaxation length there is no state and the law takes α itself.
+  Effects plain;
+  plain.tires = tire_set(test::build(spinning_wheel_model(0.0)), "ua");
+  EXPECT_EQ(plain.aux_size(), 0);
+}
+
 
 // ---------------------------------------------------------------------------------------------
 // 5. Static equilibrium

@@ -16,7 +16,7 @@
 namespace loopsim {
 namespace {
 
-constexpr TireModel kModels[] = {TireModel::Linear, TireModel::Bilinear, TireModel::Fiala, TireModel::Pacejka};
+constexpr TireModel kModels[] = {TireModel::Linear, TireModel::Bilinear, TireModel::Fiala, TireModel::Pacejka, TireModel::UA};
 constexpr double kFzFront = 4243.0;  // static front wheel load, vehicle-data §8.1
 
 // E90 front TMeasy stiffness (§8.4), friction near the TMeasy peak (§8.1: μ_peak ≈ 1.1), the Fiala
@@ -40,6 +40,11 @@ TireParams front() {
   p.pey2 = -0.00632;
   p.pky1 = -21.92;
   p.pky2 = 2.0012;
+  p.ua_calpha = 115000;  // the UA set of §8.3 (front)
+  p.ua_cslip = 156000;
+  p.ua_umax = 1.0;
+  p.ua_umin = 0.8;
+  p.ua_relaxation = 0.6;
   return p;
 }
 
@@ -49,6 +54,7 @@ double mu_peak(TireModel m, const TireParams& p, double fz) {
     case TireModel::Bilinear: return p.mu;
     case TireModel::Fiala: return std::max(p.umax, p.umin);
     case TireModel::Pacejka: return p.pdy1 + p.pdy2 * (fz - p.fz0) / p.fz0;
+    case TireModel::UA: return std::max(p.ua_umax, p.ua_umin);
     default: return std::numeric_limits<double>::infinity();
   }
 }
@@ -146,8 +152,10 @@ TEST(TireModels, SlopeAtZeroIsTheCorneringStiffness) {
     const double slope = -(tire_force(m, p, kFzFront, h).fy - tire_force(m, p, kFzFront, -h).fy) / (2 * h);
     // Linear, bilinear: exact up to rounding of F_y (1e-12 relative). Pacejka is smooth and odd:
     // central-difference error ~(Bh)² ≈ 1e-12, plus rounding; 1e-9. Fiala has an α|α| term (the
-    // brush's 3x² term), so its error is first order, C_α h/(3 U_max F_z) ≈ 1e-6; twice that.
-    const double tol = m == TireModel::Fiala ? 2 * C * h / (3 * p.umax * kFzFront) : (m == TireModel::Pacejka ? 1e-9 : 1e-12);
+    // brush's 3x² term), so its error is first order, C_α h/(3 U_max F_z) ≈ 1e-6; twice that. UA
+    // is the same brush in pure slip (K_α for C_α).
+    const bool brush = m == TireModel::Fiala || m == TireModel::UA;
+    const double tol = brush ? 2 * C * h / (3 * p.umax * kFzFront) : (m == TireModel::Pacejka ? 1e-9 : 1e-12);
     EXPECT_NEAR(slope / C, 1.0, tol) << to_string(m);
   }
 }
@@ -236,6 +244,109 @@ TEST(TireModels, FialaLongitudinalForce) {
   // Combined slip lowers the sliding lateral force: μ from √(κ² + tan²α).
   const double a = 0.3, k = 0.2, mu = p.umax - (p.umax - p.umin) * std::hypot(k, std::tan(a));
   EXPECT_NEAR(tire_force(TireModel::Fiala, p, fz, a, k).fy, -mu * fz, 1e-9 * fz);
+}
+
+// UA (§8.3). The law is coded in the adhesion-length form F = K S l_n² + μF_z(1 − 3l_n² + 2l_n³);
+// these tests hold it to the brush's closed form μF_z(1 − l³) in pure slip, to its slopes and
+// limits, and to the slip definitions of RecurDyn 41.2.2 (S_s in braking and traction, S_α).
+double ua_pure(double K, double S, double mu, double fz) {  // |F| of the brush for one slip S ≥ 0
+  const double l = 1.0 - K * S / (3.0 * mu * fz);
+  return l > 0.0 ? mu * fz * (1.0 - l * l * l) : mu * fz;
+}
+
+TEST(TireModels, UaPureSlipIsTheBrushClosedForm) {
+  const TireParams p = front();
+  const double fz = kFzFront;
+  for (double a : slip_angles()) {
+    const double S = std::abs(std::tan(a)), mu = p.ua_umax - (p.ua_umax - p.ua_umin) * std::min(1.0, S);
+    const double expected = -(a > 0 ? 1 : a < 0 ? -1 : 0) * ua_pure(p.ua_calpha, S, mu, fz);
+    // Two algebraically equal forms of O(F_z) values: rounding, 1e-12 relative.
+    EXPECT_NEAR(tire_force(TireModel::UA, p, fz, a).fy, expected, 1e-12 * fz) << "α = " << a;
+    EXPECT_EQ(tire_force(TireModel::UA, p, fz, a).fx, 0.0);
+    EXPECT_EQ(tire_force(TireModel::UA, p, fz, a).mz, 0.0);  // the §8.3 equations give no M_z
+  }
+  for (int i = -200; i <= 200; ++i) {
+    const double k = 0.95 * i / 200.0;  // κ ∈ [−0.95, 0.95]
+    // RecurDyn's slip: braking |κ|, traction κ/(1 + κ) (s = (V − ΩR)/(ΩR) with ΩR = V(1 + κ)).
+    const double S = k < 0 ? -k : k / (1 + k), mu = p.ua_umax - (p.ua_umax - p.ua_umin) * S;
+    const double expected = (k > 0 ? 1 : k < 0 ? -1 : 0) * ua_pure(p.ua_cslip, S, mu, fz);
+    EXPECT_NEAR(tire_force(TireModel::UA, p, fz, 0.0, k).fx, expected, 1e-12 * fz) << "κ = " << k;
+    EXPECT_EQ(tire_force(TireModel::UA, p, fz, 0.0, k).fy, 0.0);
+  }
+  // Locked wheel (κ = −1): full slip, μ = U_min, F_x = −U_min F_z.
+  EXPECT_NEAR(tire_force(TireModel::UA, p, fz, 0.0, -1.0).fx, -p.ua_umin * fz, 1e-12 * fz);
+}
+
+TEST(TireModels, UaSlopesAtZeroSlipAreTheStiffnesses) {
+  const TireParams p = front();
+  const double fz = kFzFront, h = 1e-7;
+  // Central differences of the brush: first-order error K h/(3 U_max F_z) (the x² term), twice it.
+  const double dfy = -(tire_force(TireModel::UA, p, fz, h).fy - tire_force(TireModel::UA, p, fz, -h).fy) / (2 * h);
+  EXPECT_NEAR(dfy / p.ua_calpha, 1.0, 2 * p.ua_calpha * h / (3 * p.ua_umax * fz));
+  EXPECT_DOUBLE_EQ(cornering_stiffness(TireModel::UA, p, fz), p.ua_calpha);
+  // Traction and braking sides separately (S_s = κ/(1+κ) and |κ| both have slope 1 at 0): one-sided
+  // differences, error K_s h/(3 U_max F_z) from the brush plus h from κ/(1 + κ); 2 (that + h).
+  const double tol = 2 * (p.ua_cslip * h / (3 * p.ua_umax * fz) + h);
+  EXPECT_NEAR(tire_force(TireModel::UA, p, fz, 0.0, h).fx / h / p.ua_cslip, 1.0, tol);
+  EXPECT_NEAR(tire_force(TireModel::UA, p, fz, 0.0, -h).fx / -h / p.ua_cslip, 1.0, tol);
+}
+
+TEST(TireModels, UaCombinedSlipStaysInTheFrictionCircleAndSaturatesAlongTheSlip) {
+  const TireParams p = front();
+  const double fz = kFzFront;
+  for (int i = -20; i <= 20; ++i)
+    for (int j = -20; j <= 20; ++j) {
+      const double k = 0.9 * i / 20.0, a = 0.6 * j / 20.0;
+      const TireForce f = tire_force(TireModel::UA, p, fz, a, k);
+      const double Ss = k < 0 ? -k : k / (1 + k), Sa = (k > 0 ? 1 - Ss : 1.0) * std::abs(std::tan(a));
+      const double mu = p.ua_umax - (p.ua_umax - p.ua_umin) * std::min(1.0, std::hypot(Ss, Sa));
+      // |F| ≤ μF_z: rounding of the cubic in l_n, 1e-12 relative.
+      EXPECT_LE(std::hypot(f.fx, f.fy), mu * fz * (1 + 1e-12)) << "κ " << k << " α " << a;
+      EXPECT_GE(f.fx * k, 0.0);  // F_x = sign κ·F_ξ: traction forward, braking back
+      EXPECT_LE(f.fy * a, 0.0);  // ISO: F_y = −sign α·F_η
+      EXPECT_EQ(tire_force(TireModel::UA, p, fz, -a, k).fy, -f.fy);  // odd in α exactly
+      // Beyond the critical slip (l_n ≤ 0) the whole patch slides: |F| = μF_z along (K_sS_s, K_αS_α).
+      const double ex = p.ua_cslip * Ss, ey = p.ua_calpha * Sa;
+      if (std::hypot(ex, ey) >= 3 * mu * fz) {
+        EXPECT_NEAR(std::hypot(f.fx, f.fy), mu * fz, 1e-12 * fz);
+        EXPECT_NEAR(std::abs(f.fx) * ey, std::abs(f.fy) * ex, 1e-9 * fz * std::hypot(ex, ey));  // parallel: rounding
+      }
+    }
+  // Traction shortens the lateral slip: S_α = (1 − S_s)|tan α|. At κ = 1/99 (S_s = 0.01) and α = 0.01
+  // (both in adhesion) the lateral force is that of S_α = 0.99 tan α with the adhesion length of the
+  // combined slip: F_η = K_αS_α l² + μF_z sinθ(1 − 3l² + 2l³) evaluated by hand.
+  const double k = 1.0 / 99, a = 0.01, Ss = 0.01, Sa = 0.99 * std::tan(a);
+  const double mu = p.ua_umax - (p.ua_umax - p.ua_umin) * std::hypot(Ss, Sa);
+  const double ex = p.ua_cslip * Ss, ey = p.ua_calpha * Sa, e = std::hypot(ex, ey), l = 1 - e / (3 * mu * fz);
+  ASSERT_GT(l, 0.0);
+  const double feta = ey * l * l + mu * fz * (ey / e) * (1 - 3 * l * l + 2 * l * l * l);
+  EXPECT_NEAR(tire_force(TireModel::UA, p, fz, a, k).fy, -feta, 1e-12 * fz);
+}
+
+TEST(TireModels, UaIsContinuousAtTheCriticalSlipAngle) {
+  const TireParams p = front();
+  const double fz = kFzFront;
+  // l = 0 where K_α tan α = 3μF_z with μ = U_max − (U_max − U_min) tan α: solve for tan α.
+  const double tc = 3 * p.ua_umax * fz / (p.ua_calpha + 3 * fz * (p.ua_umax - p.ua_umin));
+  const double ac = std::atan(tc), mu_c = p.ua_umax - (p.ua_umax - p.ua_umin) * tc, d = 1e-9;
+  // Both sides → μ_c F_z; the slope there is at most (U_max − U_min)F_z ≈ 850 N/rad, times d.
+  EXPECT_NEAR(tire_force(TireModel::UA, p, fz, ac - d).fy, -mu_c * fz, 1e-5);
+  EXPECT_NEAR(tire_force(TireModel::UA, p, fz, ac + d).fy, -mu_c * fz, 1e-5);
+}
+
+TEST(TireModels, PureLateralLawsTakeALongitudinalStiffnessWhenGivenOne) {
+  TireParams p = front();
+  // No longitudinal stiffness: κ does nothing (the welded wheels' free rolling).
+  for (TireModel m : {TireModel::Linear, TireModel::Bilinear, TireModel::Pacejka})
+    EXPECT_EQ(tire_force(m, p, kFzFront, 0.02, 0.1).fx, 0.0) << to_string(m);
+  p.long_stiffness = 156000;
+  p.long_mu = 1.2;
+  for (TireModel m : {TireModel::Linear, TireModel::Bilinear, TireModel::Pacejka}) {
+    // Linear up to the cap, then μ_x F_z; F_y does not see κ. Products of decimals: 1e-9 N.
+    EXPECT_NEAR(tire_force(m, p, kFzFront, 0.02, 0.01).fx, 1560.0, 1e-9) << to_string(m);
+    EXPECT_NEAR(tire_force(m, p, kFzFront, 0.02, -0.2).fx, -1.2 * kFzFront, 1e-9) << to_string(m);
+    EXPECT_EQ(tire_force(m, p, kFzFront, 0.02, 0.01).fy, tire_force(m, p, kFzFront, 0.02, 0.0).fy) << to_string(m);
+  }
 }
 
 TEST(TireModels, NoLoadNoForce) {
