@@ -120,12 +120,12 @@ struct JTurn {
   }
 };
 
-std::unique_ptr<JTurn> jturn(std::vector<std::string> sets, bool run = true) {
+std::unique_ptr<JTurn> jturn(std::vector<std::string> sets, bool run = true, const char* scene = "scenes/jturn.yaml") {
   static std::atomic<int> counter{0};
   auto j = std::make_unique<JTurn>();
   sets.push_back("outputs.bodies=[]");
   sets.push_back("render.enabled=false");
-  j->scene = std::make_unique<Scene>(parse_scene_file(test::models("scenes/jturn.yaml"), sets));
+  j->scene = std::make_unique<Scene>(parse_scene_file(test::models(scene), sets));
   Diagnostics d;
   j->model = std::make_unique<Model>(load_model(j->scene->model, UrdfOptions{{}, false, false}, d));
   j->sim = std::make_unique<Simulation>(*j->model, *j->scene);
@@ -604,6 +604,162 @@ TEST(JTurn, StraightRunIsNeutral) {
   // resistance is balanced from t = 0 by the controller's initial integral).
   EXPECT_LE(j->max_abs("rack_m"), 1e-9);
   for (double v : j->channels->column("speed_m_s")) EXPECT_NEAR(v, 80 / 3.6, 1e-3);
+}
+
+
+// ---------------------------------------------------------------------------------------------
+// 8. Tyre laws and spinning wheels (jturn_spin.yaml: vehicle_spin.urdf, the wheels on revolute spin
+// joints).
+
+// At rest no tyre slips, so the static equilibrium cannot depend on the lateral law. Regression:
+// the UA law's relaxation states were indexed past the end of z in the equilibrium (which drops
+// the speed controller's state) and gave fl 4806 N / fr 3736 N instead of 4266 / 4277 N.
+TEST(JTurn, EveryTyreLawStartsFromTheSameStaticEquilibrium) {
+  auto fiala = jturn({}, false);
+  const auto ref = fiala->row(0.0);
+  const double W = fiala->total_mass() * fiala->scene->gravity.norm();
+  for (const char* law : {"linear", "bilinear", "pacejka", "ua"}) {
+    auto j = jturn({std::string("tires.model=") + law}, false);
+    const auto row = j->row(0.0);
+    // The same equilibrium problem solved to its force tolerance (equilibrium.tolerance·W).
+    for (const char* w : kWheels)
+      EXPECT_NEAR(JTurn::at(row, std::string("fz_") + w + "_n"), JTurn::at(ref, std::string("fz_") + w + "_n"),
+                  10 * j->scene->equilibrium.tolerance * W)
+          << law << " " << w;
+  }
+}
+
+// The relaxed slip angle α′ (the state) against the first-order ODE σ α̇′ = |V_x|(α − α′)
+// integrated along the run's own kinematic slip angle, sampled every 1 ms, with V_x ≈ the chassis
+// speed: mid-ramp (t = 0.62 s) the lag α − α′ ≈ τ α̇ is reproduced, and at the end α′ = α.
+TEST(JTurn, UaRelaxedSlipAngleFollowsTheKinematicOneWithTheFirstOrderLag) {
+  auto j = jturn({"duration=0.62", steer_table(45), "tires.model=ua", "outputs.every=0.001"});
+  ASSERT_TRUE(j->result.ok);
+  const double sigma = 0.6;  // relaxation_length of vehicle_18.urdf (vehicle-data §8.3 REL_LEN_LAT)
+  const auto t = j->channels->column("t"), V = j->channels->column("speed_m_s");
+  const int nz = static_cast<int>(j->state.z.size());
+  ASSERT_EQ(nz, 5);  // the speed controller's integral, then α′ of fl, fr, rl, rr
+  for (int w = 0; w < 4; ++w) {
+    const auto a = j->channels->column(std::string("slip_angle_") + kWheels[w] + "_deg");
+    // Exact update for α linear within a step at constant rate c = V/σ.
+    double ap = a.front() / kDeg;
+    for (size_t k = 1; k < t.size(); ++k) {
+      const double h = t[k] - t[k - 1], c = 0.5 * (V[k] + V[k - 1]) / sigma, e = std::exp(-c * h);
+      const double a0 = a[k - 1] / kDeg, a1 = a[k] / kDeg, slope = (a1 - a0) / h;
+      ap = a1 - slope / c + (ap - a0 + slope / c) * e;
+    }
+    const double alpha = a.back() / kDeg, state = j->state.z(nz - 4 + j->tire(kWheels[w]));
+    const double lag = alpha - ap;
+    std::cout << "[ relaxation ] " << kWheels[w] << ": alpha " << alpha << " rad, state alpha' " << state
+              << ", ODE alpha' " << ap << " (lag " << lag << " rad)\n";
+    // V_x of the tyre against the chassis speed: the yaw rate (≤ 5 °/s here) times the half-track
+    // and the steer angle's cosine shift it by ≤ 0.5 %; 2 % of the lag.
+    if (w < 2) EXPECT_GT(std::abs(lag), 0.1 * std::abs(alpha)) << "the front lag is not small mid-ramp";
+    EXPECT_NEAR(state, ap, 0.02 * std::abs(lag) + 1e-7) << kWheels[w];
+  }
+}
+
+TEST(JTurn, UaSteadyStateIsThatOfTheKinematicSlip) {
+  auto j = jturn({"duration=3.0", steer_table(45), "tires.model=ua"});
+  ASSERT_TRUE(j->result.ok);
+  const int nz = static_cast<int>(j->state.z.size());
+  for (const char* w : kWheels) {
+    const double alpha = JTurn::at(j->row(3.0), std::string("slip_angle_") + w + "_deg") / kDeg;
+    // 2.3 s after the ramp, 85 relaxation time constants: α′ = α up to the car's own slow drift
+    // (the speed controller's ~1 s mode), 0.5 % of α.
+    EXPECT_NEAR(j->state.z(nz - 4 + j->tire(w)), alpha, 0.005 * std::abs(alpha)) << w;
+  }
+}
+
+TEST(JTurn, SpinningWheelVariantKeepsTheTable1ModelAndAddsFourSpinJoints) {
+  auto spin = jturn({}, false, "scenes/jturn_spin.yaml");
+  auto paper = jturn({}, false);
+  EXPECT_EQ(paper->model->nb(), 18);
+  EXPECT_EQ(paper->model->ncn(), 98);
+  EXPECT_EQ(spin->model->nb(), 22);
+  EXPECT_EQ(spin->model->ncn(), 118);  // 98 + 4 revolute spin joints × 5
+  int spinning = 0;
+  for (const TireUnit& u : spin->sim->effects().tires->units) spinning += u.spins();
+  EXPECT_EQ(spinning, 4);
+  for (const TireUnit& u : paper->sim->effects().tires->units) EXPECT_FALSE(u.spins());
+  // Same masses: the static loads agree (the wheels' mass moves from the knuckles into their own
+  // bodies at the same place), to the equilibrium tolerance.
+  const double W = paper->total_mass() * paper->scene->gravity.norm();
+  EXPECT_NEAR(spin->total_mass(), paper->total_mass(), 1e-9);
+  for (const char* w : kWheels)
+    EXPECT_NEAR(JTurn::at(spin->row(0.0), std::string("fz_") + w + "_n"), JTurn::at(paper->row(0.0), std::string("fz_") + w + "_n"),
+                10 * paper->scene->equilibrium.tolerance * W)
+        << w;
+}
+
+// Straight at 80 km/h on spinning wheels: the front wheels roll freely and pass their rolling
+// resistance to the axle (F_x = −f_r F_z, κ < 0), the driven rears push (κ > 0), and the drive
+// torque holds the speed.
+TEST(JTurn, SpinningWheelsRollFreelyAndTheRearsDrive) {
+  auto j = jturn({"duration=2.0", "steering.handwheel_deg=[[0,0]]"}, true, "scenes/jturn_spin.yaml");
+  ASSERT_TRUE(j->result.ok);
+  const auto row = j->row(2.0);
+  double sum_fx = 0;
+  for (const char* w : kWheels) {
+    const std::string s(w);
+    const double fx = JTurn::at(row, "fx_" + s + "_n"), fz = JTurn::at(row, "fz_" + s + "_n"), k = JTurn::at(row, "slip_ratio_" + s);
+    sum_fx += fx;
+    if (s[0] == 'f') {
+      // Moment balance of a free wheel at constant spin about its axis a: F_x r = M_rr + M_z (n·a),
+      // M_rr = −f_r F_z r the rolling resistance and M_z (n·a) the share of the aligning moment along
+      // the cambered axis (n·a = sin 2°; the static toe gives M_z ≈ ∓16 N m, i.e. F_x 4.5 % above
+      // f_r F_z). The speed varies by < 1e-3 m/s (below), so I Ω̇ is ≤ 1e-4 of M_rr: 0.1 %.
+      const Model& m = *j->model;
+      const int t = j->tire(w);
+      const TireContact c = tire_contact(m, *j->sim->effects().tires, t, j->state.q, j->state.v, 0.0, &j->state.z);
+      const Transform X = body_pose(j->state.q, m.tires[t].body);
+      const Vec3 a = X.R * m.tires[t].axis;
+      const double r = (c.point - X * m.tires[t].center).norm();
+      EXPECT_NEAR(c.rolling_resistance, -0.01 * fz, 1e-9 * fz) << w;  // tanh(222) = 1
+      EXPECT_NEAR(fx * r, c.rolling_moment + c.force.mz * a.dot(c.n), 1e-3 * std::abs(c.rolling_moment)) << w;
+      EXPECT_LT(k, 0.0) << w;
+    } else {
+      EXPECT_GT(fx, 0.0) << w;
+      EXPECT_GT(k, 0.0) << w;
+    }
+  }
+  // Constant speed: the tyres' longitudinal forces cancel, to the controller's residual m·a
+  // (≤ 1e-3 m/s change over 2 s: ~1 N of the 170 N each way).
+  EXPECT_NEAR(sum_fx, 0.0, 2.0);
+  for (double v : j->channels->column("speed_m_s")) EXPECT_NEAR(v, 80 / 3.6, 1e-3);
+}
+
+// Braking straight without the speed controller: a = −(Σ T_w/r_w + f_r m g)/(m + Σ I_w/r_w²), the
+// wheel inertias I_w (spin moments of vehicle-data §3) entering through Ω̇ = a/r.
+TEST(JTurn, BrakeTorqueDeceleratesTheCarThroughTheWheelInertia) {
+  const double T = 2000;  // N m in all, 60 % front: 0.4 g, far from locking (κ ≈ −0.03)
+  auto j = jturn({"duration=1.2", "steering.handwheel_deg=[[0,0]]",
+                  "effects=[gravity, springs, dampers, bumpstops, antiroll, tires, steering]",
+                  "tires.brake_torque_n_m=[[0,0],[0.2,0],[0.3," + std::to_string(T) + "]]"},
+                 true, "scenes/jturn_spin.yaml");
+  ASSERT_TRUE(j->result.ok);
+  const Model& m = *j->model;
+  const TireSet& set = *j->sim->effects().tires;
+  double thrust = 0, inertia = 0;
+  for (int k = 0; k < 4; ++k) {
+    const TireContact c = tire_contact(m, set, k, j->state.q, j->state.v, 0.0);
+    const Tire& tire = m.tires[k];
+    const double r = (c.point - body_pose(j->state.q, tire.body) * tire.center).norm();
+    thrust += T * set.units[k].brake_share / r;
+    inertia += tire.axis.dot(m.bodies[tire.body].inertia * tire.axis) / (r * r);
+  }
+  const double mass = j->total_mass(), g = j->scene->gravity.norm();
+  const double expected = -(thrust + 0.01 * mass * g) / (mass + inertia);
+  const auto t = j->channels->column("t"), V = j->channels->column("speed_m_s");
+  // Mean deceleration over [0.8, 1.2] s, after the pitch settles (its ~1.4 Hz mode is damped).
+  size_t i0 = 0, i1 = t.size() - 1;
+  while (t[i0] < 0.8 - 1e-9) ++i0;
+  const double a = (V[i1] - V[i0]) / (t[i1] - t[i0]);
+  std::cout << "[ brake ] deceleration " << a << " m/s^2, expected " << expected << " (without the wheel inertia "
+            << -(thrust + 0.01 * mass * g) / mass << ")\n";
+  // The loaded radii are taken at the end; over [0.8, 1.2] s they and the slip change by little:
+  // 1 % (the wheel-inertia term is 5 %, so the test tells it apart).
+  EXPECT_NEAR(a, expected, 0.01 * std::abs(expected));
 }
 
 }  // namespace
