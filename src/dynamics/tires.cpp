@@ -114,7 +114,7 @@ TireSet make_tire_set(const Model& model, const TireSettings& settings) {
           !(p.ua_relaxation >= 0))
         throw InputError(t.group_where.count("ua") ? t.group_where.at("ua") : t.where,
                          "tire '" + t.name + "' needs <ua> calpha > 0, cslip > 0, 0 < umin <= umax and relaxation_length >= 0");
-      if (p.ua_relaxation > 0) u.relaxation_state = set.relaxation_states++;
+      if (p.ua_relaxation > 0 && settings.relaxation) u.relaxation_state = set.relaxation_states++;
     }
     // The pure-lateral laws need a longitudinal stiffness once the wheel spins (κ ≠ 0).
     if (u.spins() && (set.law == TireModel::Linear || set.law == TireModel::Bilinear || set.law == TireModel::Pacejka)) {

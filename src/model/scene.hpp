@@ -53,6 +53,7 @@ struct VehicleSettings {
 struct TireSettings {
   std::string model = "fiala";         // linear | bilinear | fiala | pacejka | ua
   double road_height = 0.0;            // m, world z of the flat road
+  bool relaxation = true;              // the UA tyres' lateral relaxation (false: the law takes α itself)
   // Total brake torque (t s, N m ≥ 0), linear between rows, on the spinning wheels (front axle
   // brake_front_share of it, the rest on the rear; split evenly left/right). Empty: no brakes.
   std::vector<std::pair<double, double>> brake_torque;

@@ -33,7 +33,7 @@ const Keys kSceneKeys = {"model",    "loops", "base", "duration",      "gravity"
 const Keys kLimitKeys = {"max_steps", "max_rows", "max_frames"};
 const Keys kInitialKeys = {"joints", "hold", "velocity"};
 const Keys kVehicleKeys = {"chassis"};
-const Keys kTireKeys = {"model", "road_height", "brake_torque_n_m", "brake_front_share"};
+const Keys kTireKeys = {"model", "road_height", "relaxation", "brake_torque_n_m", "brake_front_share"};
 const Keys kSteeringKeys = {"driver", "ratio", "linkage_gain_deg_per_mm", "handwheel_deg"};
 const Keys kSpeedControlKeys = {"speed_km_h", "speed_m_s", "kp", "ki", "driven"};
 const Keys kAeroKeys = {"cd_area", "density"};
@@ -334,6 +334,7 @@ class Reader {
         for (const Entry& v : map(e.value, &kTireKeys, "a map of tyre settings").entries) {
           if (v.name() == "model") s.tires.model = choice(v.value, "tyre model", kTireModels);
           if (v.name() == "road_height") s.tires.road_height = number(v.value);
+          if (v.name() == "relaxation") s.tires.relaxation = boolean(v.value);
           if (v.name() == "brake_torque_n_m") {
             s.tires.brake_torque = load_table(v.value);
             for (const auto& row : s.tires.brake_torque)

@@ -923,6 +923,14 @@ TEST(Tires, LateralRelaxationFollowsTheFirstOrderResponse) {
   Effects plain;
   plain.tires = tire_set(test::build(spinning_wheel_model(0.0)), "ua");
   EXPECT_EQ(plain.aux_size(), 0);
+  // Nor with the scene's tires.relaxation = false.
+  TireSettings off;
+  off.model = "ua";
+  off.relaxation = false;
+  Effects unrelaxed;
+  unrelaxed.tires = make_tire_set(m, off);
+  EXPECT_EQ(unrelaxed.aux_size(), 0);
+  EXPECT_EQ(tire_contact(m, *unrelaxed.tires, 0, s.q, s.v, 0.0, &z).alpha_law, tire_contact(m, *unrelaxed.tires, 0, s.q, s.v, 0.0).alpha);
 }
 
 
