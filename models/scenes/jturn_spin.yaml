@@ -1,7 +1,8 @@
-# The paper's J-turn of the full vehicle (Sect. 5): 80 km/h, a 45° handwheel ramp over 0.2 s from
-# t = 2.0 s (ISO 7401 step steer), held to the end; speed held by a PI controller. Starts from the
-# static equilibrium of the design position. Outputs: channels.csv (ISO 8855 vehicle channels),
-# plots/jturn.png, ISO 7401 metrics in summary.json and the report, frames.
+# The J-turn of jturn.yaml on spinning wheels: vehicle_spin.urdf, the 18-body model with its four
+# wheels as bodies on revolute spin joints (22 bodies, 118 rows, 14 DOF with the rack driven). The
+# tyres see the longitudinal slip of their wheels, the speed controller drives the rear wheels with
+# a torque, and `tires.brake_torque_n_m` (a table of the total brake torque) can brake all four.
+# Everything else as jturn.yaml: 80 km/h, a 45° handwheel ramp over 0.2 s from t = 2.0 s.
 model: ../vehicle/vehicle_spin.urdf
 duration: 6.0
 effects: [gravity, springs, dampers, bumpstops, antiroll, tires, steering, speed_control]

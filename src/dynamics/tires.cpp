@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "dynamics/body_points.hpp"
 #include "dynamics/kinematics.hpp"
@@ -250,6 +251,8 @@ void add_tire_forces(const Model& model, const TireSet& set, double t, const Vec
 }
 
 void tire_relaxation_derivative(const TireSet& set, const VecX& q, const VecX& v, const VecX& z, VecX& zdot) {
+  if (z.size() < set.relaxation_states || zdot.size() != z.size())
+    throw std::logic_error("tire_relaxation_derivative: z and zdot must hold the relaxation states");
   for (int k = 0; k < static_cast<int>(set.units.size()); ++k) {
     const TireUnit& unit = set.units[k];
     if (unit.relaxation_state < 0) continue;
