@@ -182,9 +182,11 @@ TireContact contact(const TireSet& set, int k, const VecX& q, const VecX& v, dou
   const Vec3 Vc = rdot + w.cross(C - X.p);
   double vsx = 0.0;
   if (unit.spins()) {
-    // The wheel's material point at P slips at V_sx; without its spin about a it moves at V_x.
+    // The wheel's material point at P slips at V_sx; without its spin relative to the carrier (the
+    // joint's rate about a; the carrier's own rotation, e.g. the chassis's pitch, stays) it moves at V_x.
     vsx = (rdot + w.cross(c.point - X.p)).dot(c.e_x);
-    w -= w.dot(a) * a;
+    const Vec3 wc = body_pose(q, unit.carrier).R * v.segment<3>(6 * unit.carrier + 3);
+    w -= (w - wc).dot(a) * a;
   }
   const Vec3 Vp = rdot + w.cross(c.point - X.p);
   c.vx = Vp.dot(c.e_x);

@@ -6,7 +6,8 @@
 //  * spinning: the tyre's body is joined to its carrier by a revolute joint whose axis is the
 //    tyre's spin axis. Then κ = −V_sx / max(|V_x|, v_min), V_sx the wheel's material contact-point
 //    velocity along e_x (= V_x − Ω r, r = |P − C| the loaded radius taken as the rolling radius
-//    [A]) and V_x that of the carrier's point at P (the wheel's velocity without its spin). The
+//    [A]) and V_x that of the carrier's point at P (the wheel's velocity without its spin
+//    relative to the carrier). The
 //    speed controller's drive on a driven spinning wheel is a torque T = F·R (R the unloaded
 //    radius) between carrier and wheel instead of a force at P; the brake torque of the scene
 //    (TireSettings) acts the same way against the wheel's spin relative to its carrier,

@@ -769,17 +769,18 @@ std::string spinning_wheel_model(double relaxation = 0.5) {
 }
 
 // Carrier and wheel at the pose with the wheel centre at C (identity orientation), both moving at
-// V along x, the wheel spinning at Ω about y relative to the carrier.
+// V along x and pitching at p about y, the wheel spinning at Ω about y relative to the carrier.
 struct SpinState {
   VecX q, v;
 };
-SpinState spin_state(const Model& m, const Vec3& C, const Vec3& V, double omega) {
+SpinState spin_state(const Model& m, const Vec3& C, const Vec3& V, double omega, double pitch = 0.0) {
   SpinState s{forward_kinematics(m, {}), VecX::Zero(m.ngc())};
   for (int b = 0; b < m.nb(); ++b) {
     set_body_pose(s.q, b, Transform{Mat3::Identity(), C});
     s.v.segment<3>(6 * b) = V;
+    s.v(6 * b + 4) = pitch;
   }
-  s.v(6 * m.links[m.find_link("wheel")].body + 4) = omega;
+  s.v(6 * m.links[m.find_link("wheel")].body + 4) += omega;
   return s;
 }
 
@@ -806,6 +807,15 @@ TEST(Tires, SpinningWheelSlipRatioIsTheRollingSpeedAgainstTheCarriersSpeed) {
     EXPECT_NEAR(t.rolling_moment, -0.015 * t.fz * r, 1e-12 * t.fz);
   }
   (void)wheel;
+  // The carrier's own rotation about the axis (a chassis pitching at p) is not spin: V_x is the
+  // carrier's point at P, V − p r (y × (−r z) = −r x), and Ω the rate relative to the carrier.
+  // Regression: the wheel's whole rotation about a was once taken for its spin.
+  const double p = 2.0, omega = 11.0 / r;
+  const SpinState s = spin_state(m, Vec3(0, 0, r), Vec3(10, 0, 0), omega, p);
+  const TireContact t = tire_contact(m, set, 0, s.q, s.v, 0.0);
+  EXPECT_NEAR(t.vx, 10.0 - p * r, 1e-14);
+  EXPECT_NEAR(t.kappa, (omega * r - (10.0 - p * r)) / (10.0 - p * r), 1e-14);
+  EXPECT_NEAR(relative_spin_rate(set, 0, s.q, s.v), omega, 1e-13);
   // The welded wheel keeps κ = 0 however its knuckle turns (vehicle-data §8: free rolling).
   const Model welded = test::build(wheel_model());
   const TireSet wset = tire_set(welded, "fiala");
