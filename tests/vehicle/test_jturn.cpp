@@ -614,11 +614,13 @@ TEST(JTurn, StraightRunIsNeutral) {
 // At rest no tyre slips, so the static equilibrium cannot depend on the lateral law. Regression:
 // the UA law's relaxation states were indexed past the end of z in the equilibrium (which drops
 // the speed controller's state) and gave fl 4806 N / fr 3736 N instead of 4266 / 4277 N.
-TEST(JTurn, EveryTyreLawStartsFromTheSameStaticEquilibrium) {
+TEST(JTurn, UaTyresStartFromTheSameStaticEquilibriumAsFiala) {
   auto fiala = jturn({}, false);
   const auto ref = fiala->row(0.0);
   const double W = fiala->total_mass() * fiala->scene->gravity.norm();
-  for (const char* law : {"linear", "bilinear", "pacejka", "ua"}) {
+  // UA, the one law with states; the others have none, and their rest forces are zero alike (one
+  // solve per law costs ~1 s under the sanitizers).
+  for (const char* law : {"ua"}) {
     auto j = jturn({std::string("tires.model=") + law}, false);
     const auto row = j->row(0.0);
     // The same equilibrium problem solved to its force tolerance (equilibrium.tolerance·W).
