@@ -1,6 +1,6 @@
 // Tyre force laws (vehicle-data §8): pure functions of the vertical load F_z, the slip angle α and
 // the longitudinal slip κ. No model, no state, no relaxation: the tyre effect computes the slips
-// at the contact point and calls these.
+// at the contact point (and holds UA's relaxed slip angle as a state, tires.hpp) and calls these.
 //
 // Signs are ISO 8855 (vehicle-data §8, "Slip quantities"): α = atan(V_sy/|V_x|), and a positive
 // slip angle gives a negative lateral force, F_y = −C_α α for small α. Every law is odd in α
