@@ -49,7 +49,8 @@ struct Effects {
   // is one), then the tyres' relaxed slip angles (TireUnit::relaxation_state).
   int aux_size() const { return (speed_control ? 1 : 0) + (tires ? tires->relaxation_states : 0); }
   // With relaxation states, the (q, v, z) of the last generalized_forces call: the four-argument
-  // aux_derivative (the solver's) takes z from here, since α̇′ depends on α′ (see there).
+  // aux_derivative (the solver's) takes z from here, since α̇′ depends on α′ (see there). One
+  // Effects is therefore not for concurrent evaluation (copies are independent).
   mutable VecX last_q, last_v, last_z;
   // Energy is conserved when only gravity and (bump-stop, anti-roll) springs act.
   bool conservative() const {
