@@ -130,16 +130,6 @@ void aux_derivative(const Effects& effects, const VecX& q, const VecX& v, const 
   if (effects.tires && effects.tires->relaxation_states > 0) tire_relaxation_derivative(*effects.tires, q, v, z, zdot);
 }
 
-void aux_derivative(const Effects& effects, const VecX& q, const VecX& v, VecX& zdot) {
-  if (effects.tires && effects.tires->relaxation_states > 0) {
-    if (effects.last_q.size() != q.size() || effects.last_v.size() != v.size() || effects.last_q != q || effects.last_v != v)
-      throw std::logic_error("aux_derivative: the relaxation states need z; evaluate generalized_forces at this (q, v) first");
-    aux_derivative(effects, q, v, VecX(effects.last_z), zdot);
-    return;
-  }
-  aux_derivative(effects, q, v, VecX(), zdot);
-}
-
 void generalized_forces(const Model& model, const Effects& effects, double t, const VecX& q, const VecX& v, const VecX& z,
                         VecX& Q) {
   Q.setZero(model.ngc());
@@ -155,11 +145,6 @@ void generalized_forces(const Model& model, const Effects& effects, double t, co
   if (effects.tires) {
     static const std::vector<char> none;
     const SpeedController* c = effects.speed_control ? &*effects.speed_control : nullptr;
-    if (effects.tires->relaxation_states > 0) {
-      effects.last_q = q;
-      effects.last_v = v;
-      effects.last_z = z;
-    }
     add_tire_forces(model, *effects.tires, t, q, v, z, c ? drive_per_driven_tire(*c, q, v, z) : 0.0, c ? c->driven_mask : none, Q);
   }
   if (effects.speed_control && effects.speed_control->driven.empty()) {

@@ -48,10 +48,6 @@ struct Effects {
   // Auxiliary states integrated beside (q, v): the speed controller's integral (z(0) when there
   // is one), then the tyres' relaxed slip angles (TireUnit::relaxation_state).
   int aux_size() const { return (speed_control ? 1 : 0) + (tires ? tires->relaxation_states : 0); }
-  // With relaxation states, the (q, v, z) of the last generalized_forces call: the four-argument
-  // aux_derivative (the solver's) takes z from here, since α̇′ depends on α′ (see there). One
-  // Effects is therefore not for concurrent evaluation (copies are independent).
-  mutable VecX last_q, last_v, last_z;
   // Energy is conserved when only gravity and (bump-stop, anti-roll) springs act.
   bool conservative() const {
     return !dampers && !joint_damping && loads.empty() && !tires && !steering && !speed_control && !aero;
@@ -76,10 +72,6 @@ void generalized_forces(const Model& model, const Effects& effects, double t, co
 std::vector<double> time_breakpoints(const Effects& effects);
 // ż of the auxiliary states at (q, v, z).
 void aux_derivative(const Effects& effects, const VecX& q, const VecX& v, const VecX& z, VecX& zdot);
-// The same with z taken from the last generalized_forces call, which must have been at this very
-// (q, v) (the solver evaluates the forces and then ż at each stage); throws std::logic_error
-// otherwise, when there are relaxation states. Without them ż does not depend on z at all.
-void aux_derivative(const Effects& effects, const VecX& q, const VecX& v, VecX& zdot);
 // The speed controller's force on each of its driven tyres (its share), and the drive on tyre
 // `tire` (that share if it is driven, else 0; 0 without speed control or tyres).
 double drive_per_driven_tire(const SpeedController& c, const VecX& q, const VecX& v, const VecX& z);

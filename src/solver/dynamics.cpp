@@ -41,7 +41,7 @@ void Dynamics::derivative(double t, const VecX& y, VecX& ydot) {
   accelerations(t, q_, v_, z_, vdot_, lambda_);
   ydot.segment(nq, nv) = vdot_;
   if (nz > 0) {
-    aux_derivative(effects_, q_, v_, zdot_);
+    aux_derivative(effects_, q_, v_, z_, zdot_);
     ydot.tail(nz) = zdot_;
   }
 }

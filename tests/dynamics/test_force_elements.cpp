@@ -1020,15 +1020,6 @@ TEST(Tires, LateralRelaxationFollowsTheFirstOrderResponse) {
       EXPECT_EQ(c.force.fy, tire_force(TireModel::UA, e.tires->units[0].params, c.fz, z(0), c.kappa).fy);
     }
   }
-  // The solver's four-argument form takes z from the last force evaluation at the same (q, v).
-  VecX Q;
-  VecX other_v = s.v;
-  other_v(1) = 0.3;
-  generalized_forces(m, e, 0.0, s.q, other_v, z, Q);
-  EXPECT_THROW(aux_derivative(e, s.q, s.v, zdot), std::logic_error);
-  generalized_forces(m, e, 0.0, s.q, s.v, z, Q);
-  aux_derivative(e, s.q, s.v, zdot);
-  EXPECT_EQ(zdot(0), f(z)(0));
   // Without a relaxation length there is no state and the law takes α itself.
   Effects plain;
   plain.tires = tire_set(test::build(spinning_wheel_model(0.0)), "ua");
