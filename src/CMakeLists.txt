@@ -4,6 +4,7 @@ add_library(loopsim_core
   model/joint_type.cpp
   model/model.cpp
   model/model_builder.cpp
+  model/model_overrides.cpp
   parse/resource_path.cpp
   parse/urdf.cpp
   parse/loops_sidecar.cpp

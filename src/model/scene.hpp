@@ -10,6 +10,7 @@
 
 #include "common/error.hpp"
 #include "common/math.hpp"
+#include "model/model_overrides.hpp"
 
 namespace loopsim {
 
@@ -170,6 +171,7 @@ struct Scene {
   OutputSettings outputs;
   RenderSettings render;
   LimitSettings limits;
+  std::vector<ModelOverride> model_overrides;  // model_overrides block and --set model_overrides.*, in order
 };
 
 }  // namespace loopsim

@@ -29,7 +29,7 @@ using Keys = std::vector<std::string>;
 // The keys of each map with fixed keys, in documentation order (listed by "unknown key" errors).
 const Keys kSceneKeys = {"model",    "loops", "base", "duration",      "gravity", "initial", "effects",     "loads",  "vehicle",
                          "tires",    "steering",      "speed_control", "aero", "equilibrium", "reference", "solver",
-                         "outputs", "render", "limits"};
+                         "outputs", "render", "limits", "model_overrides"};
 const Keys kLimitKeys = {"max_steps", "max_rows", "max_frames"};
 const Keys kInitialKeys = {"joints", "hold", "velocity"};
 const Keys kVehicleKeys = {"chassis"};
@@ -157,7 +157,7 @@ Level level_at(const Keys& path) {
   const size_t n = path.size();
   if (n == 0) return {true, &kSceneKeys};
   const std::string& top = path[0];
-  if (top == "render") return {true, nullptr};
+  if (top == "render" || top == "model_overrides") return {true, nullptr};  // names chosen by the scene / the model
   if (top == "solver" && n == 1) return {true, &kSolverKeys};
   if (n == 1) {
     if (top == "vehicle") return {true, &kVehicleKeys};
@@ -375,6 +375,8 @@ class Reader {
       } else if (key == "render") {
         s.render = render(e.value);
         s.render.where = where(e);
+      } else if (key == "model_overrides") {
+        model_overrides(e.value, {}, s.model_overrides);
       }
     }
     check_limits(s);
@@ -744,6 +746,52 @@ class Reader {
     return r;
   }
 
+  // model_overrides: nested maps (or dotted keys) down to ELEMENT.NAME.ATTRIBUTE = value; kinds and
+  // attributes checked here, names against the model (model_overrides.hpp).
+  void model_overrides(const Field& f, const Keys& prefix, std::vector<ModelOverride>& out) const {
+    for (const Entry& e : map(f, nullptr, "a map ELEMENT: {NAME: {ATTRIBUTE: value}}").entries) {
+      Keys path = prefix;
+      std::stringstream split(e.name());
+      for (std::string segment; std::getline(split, segment, '.');) path.push_back(segment);
+      if (e.name().empty() || e.name().back() == '.' || std::find(path.begin(), path.end(), "") != path.end())
+        fail(e.key, "an empty name in " + quote(e.key.path));
+      const std::string& element = path[0];
+      const Keys& attrs = model_override_attributes(element);
+      if (attrs.empty())
+        fail(e.key, "unknown model element kind " + quote(element) + " in " + quote(e.key.path) + " (known: " + join(model_override_elements()) + ")");
+      std::string attribute;
+      for (size_t i = 2; i < path.size(); ++i) attribute += (i > 2 ? "." : "") + path[i];
+      const bool known_attribute = contains(attrs, attribute);
+      const bool tire_group = element == "tire" && path.size() == 4;  // tire.NAME.GROUP.ATTR
+      const bool tire_group_map = element == "tire" && path.size() == 3 && !known_attribute && e.value.node.IsMap();
+      if (path.size() > 2 && !known_attribute && !tire_group && !tire_group_map)
+        fail(e.key, "unknown attribute " + quote(attribute) + " of " + element + " in " + quote(e.key.path) + " (known: " + join(attrs) +
+                        (element == "tire" ? "; or GROUP.ATTR of a tyre's child element, e.g. vertical.stiffness" : "") + ")");
+      if (e.value.node.IsMap()) {
+        if (path.size() >= 3 && !tire_group_map) fail_type(e.value, "a value");
+        model_overrides(e.value, path, out);
+        continue;
+      }
+      if (path.size() < 3 || (element == "tire" && path.size() == 3 && !known_attribute))
+        fail(e.key, quote(e.key.path) + " needs " + (path.size() < 2 ? "an element name and " : "") + "an attribute (" + element + ": " +
+                        join(attrs) + (element == "tire" ? ", or GROUP.ATTR" : "") + ")");
+      ModelOverride o;
+      for (size_t i = 0; i < path.size(); ++i) o.key += (i ? "." : "") + path[i];
+      o.element = element;
+      o.name = path[1];
+      o.attribute = attribute;
+      o.where = where(e);
+      if (model_override_arity(element, attribute) == 3) {
+        const Vec3 v = vec3(e.value);
+        o.values = {v.x(), v.y(), v.z()};
+      } else {
+        o.values = {number(e.value)};
+      }
+      o.text = yaml_text(e.value.node);
+      out.push_back(std::move(o));
+    }
+  }
+
   // Render settings other than 'enabled' as text under dotted keys ("camera.position").
   void flatten(const Map& m, const std::string& prefix, std::map<std::string, std::string>& values) const {
     for (const Entry& e : m.entries) {
@@ -787,8 +835,14 @@ void write_scene_copy(const std::string& scene_path, const Scene& scene, const s
     root["reference"]["file"] = fs::absolute(scene.reference->file).lexically_normal().string();
   YAML::Emitter out;
   out << root;
+  // The model values in effect, from the file's block and --set alike (summary.json has the same
+  // with the file's values): comments, so that the copy with summary.json's overrides is the run.
+  std::string applied;
+  for (const ModelOverride& o : scene.model_overrides)
+    applied += "#   model_overrides." + SourceLocation::one_line(o.key) + " = " + SourceLocation::one_line(o.text) + "  (" + o.where.prefix() + ")\n";
+  if (!applied.empty()) applied = "# model overrides in effect (the model file on disk is unchanged):\n" + applied;
   write_file_atomic(destination, "# copy of " + SourceLocation::one_line(scene_path) +
-                                     " written by loopsim run (model and reference paths made absolute)\n" + out.c_str() + "\n");
+                                     " written by loopsim run (model and reference paths made absolute)\n" + applied + out.c_str() + "\n");
 }
 
 }  // namespace loopsim

@@ -1023,11 +1023,18 @@ RobotSpec parse_urdf_file(const std::string& path, const UrdfOptions& options, D
   return parse_urdf_string(xml, path, dir.empty() ? "." : dir, options, diagnostics);
 }
 
-Model load_model(const std::string& path, const UrdfOptions& options, Diagnostics& diagnostics) {
+RobotSpec load_model_spec(const std::string& path, const UrdfOptions& options, Diagnostics& diagnostics) {
   RobotSpec spec = parse_urdf_file(path, options, diagnostics);
   warn_unread_sidecars(path, options.loops_file, diagnostics);
   if (!options.loops_file.empty()) apply_loops_sidecar(options.loops_file, spec, diagnostics);
   if (options.base == BaseMode::Floating) make_base_floating(spec, diagnostics);
+  std::vector<AppliedOverride> applied = apply_model_overrides(options.overrides, spec);
+  if (options.applied) *options.applied = std::move(applied);
+  return spec;
+}
+
+Model load_model(const std::string& path, const UrdfOptions& options, Diagnostics& diagnostics) {
+  const RobotSpec spec = load_model_spec(path, options, diagnostics);
   Model model = build_model(spec, diagnostics);
   if (options.strict && !diagnostics.warnings.empty()) {
     // The first warning becomes the error; the others stay warnings, printed before it.

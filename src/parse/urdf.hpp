@@ -29,6 +29,7 @@
 
 #include "common/error.hpp"
 #include "model/model.hpp"
+#include "model/model_overrides.hpp"
 #include "model/spec.hpp"
 
 namespace loopsim {
@@ -44,6 +45,8 @@ struct UrdfOptions {
   std::string loops_file;                 // an "Extended URDF" sidecar (YAML/JSON) to read
   BaseMode base = BaseMode::Fixed;        // the root link welded to the ground, or free (a
                                           // floating joint from the world to the root link)
+  std::vector<ModelOverride> overrides;   // a scene's model_overrides, applied to the spec last
+  std::vector<AppliedOverride>* applied = nullptr;  // where to record what they changed, if anywhere
 };
 
 // The Extended URDF sidecar applied to a spec read from a URDF: its closed_loop frame pairs become
@@ -66,7 +69,10 @@ RobotSpec parse_urdf_file(const std::string& path, const UrdfOptions& options, D
 RobotSpec parse_urdf_string(const std::string& xml, const std::string& file, const std::string& base_dir,
                             const UrdfOptions& options, Diagnostics& diagnostics);
 
-// parse_urdf_file + build_model; with options.strict the first warning is thrown as an error.
+// parse_urdf_file, the sidecar, the base and the overrides of `options`: the spec build_model takes.
+RobotSpec load_model_spec(const std::string& path, const UrdfOptions& options, Diagnostics& diagnostics);
+
+// load_model_spec + build_model; with options.strict the first warning is thrown as an error.
 Model load_model(const std::string& path, const UrdfOptions& options, Diagnostics& diagnostics);
 
 }  // namespace loopsim

@@ -19,13 +19,14 @@ std::function<int()> add_run(CLI::App& app);
 std::function<int()> add_render(CLI::App& app);
 std::function<int()> add_sweep(CLI::App& app);
 
-// How a scene's model is read: its loop sidecar and base; missing meshes are warnings (rendering
+// How a scene's model is read: its loop sidecar, base and model_overrides; missing meshes are warnings (rendering
 // draws stand-ins for them).
 inline UrdfOptions scene_model_options(const Scene& scene, const std::vector<std::string>& package_path) {
   UrdfOptions o;
   o.package_path = package_path;
   o.loops_file = scene.loops;
   o.base = scene.floating_base ? BaseMode::Floating : BaseMode::Fixed;
+  o.overrides = scene.model_overrides;
   return o;
 }
 

@@ -113,9 +113,12 @@ int run(const Options& o) {
   std::unique_ptr<Model> model;
   std::unique_ptr<Simulation> sim;
   State state;
+  std::vector<AppliedOverride> applied_overrides;
   try {
     scene = std::make_unique<Scene>(parse_scene_file(o.scene, o.sets));
-    model = std::make_unique<Model>(load_model(scene->model, scene_model_options(*scene, o.package_path), diag));
+    UrdfOptions model_options = scene_model_options(*scene, o.package_path);
+    model_options.applied = &applied_overrides;
+    model = std::make_unique<Model>(load_model(scene->model, model_options, diag));
     for (const auto& w : diag.warnings) std::cerr << w.str() << "\n";
     diag.warnings.clear();  // printed
     sim = std::make_unique<Simulation>(*model, *scene);
@@ -309,6 +312,19 @@ int run(const Options& o) {
   j["step"] = scene->solver.step;
   j["projection_tolerance"] = scene->solver.projection_tolerance;
   j["overrides"] = o.sets;
+  // The model values this run used instead of the file's: key, value, where it was given, and
+  // each matched element with its value in the file.
+  auto& mo = j["model_overrides"] = nlohmann::ordered_json::array();
+  for (const AppliedOverride& a : applied_overrides) {
+    nlohmann::ordered_json x;
+    x["key"] = "model_overrides." + a.key;
+    x["value"] = a.text;
+    x["given_at"] = a.where.prefix();
+    auto& el = x["elements"] = nlohmann::ordered_json::array();
+    for (size_t i = 0; i < a.names.size(); ++i)
+      el.push_back({{"name", a.names[i]}, {"file_value", a.previous[i].size() == 1 ? nlohmann::ordered_json(a.previous[i][0]) : nlohmann::ordered_json(a.previous[i])}});
+    mo.push_back(std::move(x));
+  }
   j["t_end"] = r.t_end;
   j["duration"] = T;
   j["wall_time_s"] = st.wall_time_s;
