@@ -87,6 +87,8 @@ ReferenceError compare(const Comparison& ref, const CsvTable& run, const std::st
     cols.push_back(k);
   }
   bool have = false;
+  for (const std::string& c : ref.columns) e.per_column.push_back({c, 0.0, std::numeric_limits<double>::quiet_NaN(), 0.0});
+  std::vector<double> lo(cols.size(), std::numeric_limits<double>::infinity()), hi(cols.size(), -std::numeric_limits<double>::infinity());
   for (size_t i = 0; i < ref.times.size(); ++i) {
     const double t = ref.times[i];
     if (!within(run, t)) {
@@ -99,6 +101,9 @@ ReferenceError compare(const Comparison& ref, const CsvTable& run, const std::st
       const double r = ref.values[i][j];
       const double v = interpolate(run, cols[j], t);
       const double d = std::abs(v - r);
+      ColumnError& ce = e.per_column[j];
+      lo[j] = std::min(lo[j], r), hi[j] = std::max(hi[j], r);
+      if (!std::isnan(ce.max_abs) && (std::isnan(d) || std::isnan(ce.worst_t) || d > ce.max_abs)) ce.max_abs = d, ce.worst_t = t;
       if (std::isnan(e.max_abs)) continue;  // the first NaN stays the answer
       if (std::isnan(d) || !have || d > e.max_abs) {
         e.max_abs = d;
@@ -110,6 +115,7 @@ ReferenceError compare(const Comparison& ref, const CsvTable& run, const std::st
       }
     }
   }
+  for (size_t j = 0; j < cols.size(); ++j) e.per_column[j].reference_range = hi[j] > lo[j] ? hi[j] - lo[j] : 0.0;
   return e;
 }
 

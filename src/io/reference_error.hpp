@@ -38,6 +38,15 @@ struct CsvTable {
 // not a number). `what` says what the file is for the messages ("the run's output").
 CsvTable read_csv_table(const std::string& path, const std::string& what = "CSV file");
 
+// One compared column: its largest |run - reference| and the range (max - min) of the reference
+// values in it, the scale for a relative error (0 for a constant column).
+struct ColumnError {
+  std::string column;
+  double max_abs = 0.0;
+  double worst_t = std::numeric_limits<double>::quiet_NaN();
+  double reference_range = 0.0;
+};
+
 struct ReferenceError {
   double max_abs = 0.0;                  // largest |run - reference| (NaN when a value is NaN)
   std::string worst_column;              // where it is reached
@@ -48,6 +57,7 @@ struct ReferenceError {
   std::string source;                    // where the reference numbers come from
   std::size_t rows = 0;                  // reference rows compared
   std::size_t columns = 0;               // columns compared
+  std::vector<ColumnError> per_column;   // in the order compared
 };
 
 // The run in run_dir (run_dir/<reference.output>.csv) against the reference block.

@@ -402,6 +402,10 @@ int run(const Options& o) {
       re["output"] = e.output;
       re["rows"] = e.rows;
       re["columns"] = e.columns;
+      auto& pc = re["per_column"] = nlohmann::ordered_json::array();
+      for (const ColumnError& c : e.per_column)
+        pc.push_back({{"column", c.column}, {"max_abs", number_or_null(c.max_abs)}, {"worst_t", number_or_null(c.worst_t)},
+                      {"reference_range", c.reference_range}});
       if (!scene->reference->file.empty()) re["file"] = fs::absolute(scene->reference->file).lexically_normal().string();
       reference_note = "  reference: max abs error " + sci(e.max_abs) + " (" + e.worst_column + " at t = " + sci(e.worst_t) + " s; " +
                        std::to_string(e.rows) + " rows x " + std::to_string(e.columns) + " columns of " + e.output + ".csv) against " +

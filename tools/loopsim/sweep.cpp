@@ -20,14 +20,17 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iostream>
 #include <limits>
 #include <map>
 #include <memory>
+#include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
@@ -37,6 +40,8 @@
 #include "commands.hpp"
 #include "io/reference_error.hpp"
 #include "parse/scene_yaml.hpp"
+#include "parse/urdf.hpp"
+#include "sim/vehicle_channels.hpp"
 #include "render/plot.hpp"
 
 extern char** environ;
@@ -66,6 +71,12 @@ struct Options {
   std::string out;
   bool plan_only = false;
   std::vector<std::string> collect;
+  int sample = 0;                    // --sample N: N design points over the --range keys
+  std::vector<std::string> ranges;   // KEY=LO:HI
+  std::string design = "lhs";        // lhs | uniform | normal
+  std::uint64_t seed = 1;
+  std::string error_columns;         // comma-separated: per-column errors and one diagram panel each
+  bool resume = false;
 };
 
 std::string fmt(double x, int precision = 3) {
@@ -181,6 +192,88 @@ std::string sanitize(const std::string& s) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Sampling designs (--sample N --range KEY=LO:HI ... --design lhs|uniform|normal --seed S)
+//
+// The generator is written out here (splitmix64, a 53-bit uniform, Box-Muller) rather than taken
+// from <random>, whose distributions differ between standard libraries: the same seed gives the
+// same runs on every machine.
+
+struct SampleRange {
+  std::string key;
+  double lo = 0, hi = 0;
+};
+
+class SplitMix64 {
+ public:
+  explicit SplitMix64(std::uint64_t seed) : x_(seed) {}
+  std::uint64_t next() {
+    std::uint64_t z = (x_ += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
+  size_t below(size_t n) { return static_cast<size_t>(uniform() * static_cast<double>(n)); }
+
+ private:
+  std::uint64_t x_;
+};
+
+SampleRange parse_range(const std::string& text) {
+  const auto eq = text.find('=');
+  const auto colon = text.find(':', eq == std::string::npos ? 0 : eq);
+  if (eq == std::string::npos || eq == 0 || colon == std::string::npos)
+    throw BadInput("--range '" + text + "': not of the form KEY=LO:HI");
+  auto number = [&](const std::string& v) {
+    char* end = nullptr;
+    const double x = std::strtod(v.c_str(), &end);
+    if (v.empty() || *end != '\0' || !std::isfinite(x)) throw BadInput("--range '" + text + "': '" + v + "' is not a number");
+    return x;
+  };
+  SampleRange r{text.substr(0, eq), number(text.substr(eq + 1, colon - eq - 1)), number(text.substr(colon + 1))};
+  if (!(r.hi > r.lo)) throw BadInput("--range '" + text + "': needs LO < HI");
+  return r;
+}
+
+// n points, one value per range each, in [lo, hi]. lhs: each range cut into n equal strata, one
+// point in each, the strata of different keys paired by independent random permutations
+// (McKay, Beckman & Conover 1979); uniform: independent uniform values; normal: mean (lo+hi)/2 and
+// standard deviation (hi-lo)/4, truncated to [lo, hi] by drawing again.
+std::vector<std::vector<double>> sample_design(const std::vector<SampleRange>& ranges, int n, const std::string& design, std::uint64_t seed) {
+  SplitMix64 rng(seed);
+  std::vector<std::vector<double>> pts(n, std::vector<double>(ranges.size()));
+  for (size_t k = 0; k < ranges.size(); ++k) {
+    const double lo = ranges[k].lo, hi = ranges[k].hi;
+    if (design == "lhs") {
+      std::vector<size_t> perm(n);
+      for (int i = 0; i < n; ++i) perm[i] = i;
+      for (size_t i = perm.size(); i > 1; --i) std::swap(perm[i - 1], perm[rng.below(i)]);  // Fisher-Yates
+      for (int i = 0; i < n; ++i) pts[i][k] = lo + (hi - lo) * (static_cast<double>(perm[i]) + rng.uniform()) / n;
+    } else if (design == "uniform") {
+      for (int i = 0; i < n; ++i) pts[i][k] = lo + (hi - lo) * rng.uniform();
+    } else {
+      const double mean = 0.5 * (lo + hi), sd = 0.25 * (hi - lo);
+      for (int i = 0; i < n; ++i) {
+        double x;
+        do {
+          const double u1 = 1.0 - rng.uniform(), u2 = rng.uniform();  // u1 in (0, 1]
+          x = mean + sd * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+        } while (x < lo || x > hi);
+        pts[i][k] = x;
+      }
+    }
+  }
+  return pts;
+}
+
+// A sampled value as a --set value: 6 significant digits, the text being the value the run uses.
+std::string sample_text(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", x);
+  return b;
+}
+
+// ---------------------------------------------------------------------------------------------
 // The plan: what runs, where, with which settings
 
 struct RunSpec {
@@ -198,11 +291,15 @@ struct Plan {
   std::vector<std::string> columns;          // grid keys in sweep.csv (solver.step added when mapped)
   std::vector<RunSpec> runs;
   bool scene_reference = false;              // errors from the scene's reference block
+  bool no_reference = false;                 // a parameter study without a reference block: no errors
   std::optional<RunSpec> reference_run;      // else from this run
   std::string reference_output;              // ... compared on this CSV
   std::string reference_description;
   std::string step_note;                     // how fixed-step integrators got their steps
   fs::path exe;
+  json sample;                               // the design (--sample), or null
+  std::vector<std::string> inputs;           // the columns the runs' inputs are in (sample keys, then grid keys)
+  std::vector<std::string> error_columns;    // --error-columns: per-column errors and diagram panels
 };
 
 const char* kStepMapping =
@@ -258,6 +355,17 @@ std::string first_csv_output(const Scene& s) {
   return "";
 }
 
+std::vector<std::string> error_columns(const std::string& text) {
+  std::vector<std::string> cols;
+  if (text.empty()) return cols;
+  std::stringstream split(text);
+  for (std::string c; std::getline(split, c, ',');) {
+    if (c.empty()) throw BadInput("--error-columns '" + text + "': an empty column name");
+    if (std::find(cols.begin(), cols.end(), c) == cols.end()) cols.push_back(c);
+  }
+  return cols;
+}
+
 Plan make_plan(const Options& o) {
   Plan p;
   std::error_code ec;
@@ -270,6 +378,30 @@ Plan make_plan(const Options& o) {
   p.base = fs::absolute(o.out.empty() ? fs::path("out") / (base.name + "_sweep") : fs::path(o.out)).lexically_normal();
 
   std::set<std::string> keys;
+  std::vector<SampleRange> ranges;
+  for (const std::string& t : o.ranges) {
+    SampleRange r = parse_range(t);
+    if (!keys.insert(r.key).second) throw BadInput("--range: the key '" + r.key + "' is given twice");
+    for (const double v : {r.lo, r.hi}) parse_with(o, {r.key + "=" + sample_text(v)}, "--range '" + t + "'");
+    ranges.push_back(std::move(r));
+  }
+  if (o.sample > 0 && ranges.empty()) throw BadInput("--sample " + std::to_string(o.sample) + ": give the ranges to sample, --range KEY=LO:HI (repeatable)");
+  if (o.sample <= 0 && !ranges.empty()) throw BadInput("--range: give the number of runs with --sample N");
+  if (o.design != "lhs" && o.design != "uniform" && o.design != "normal")
+    throw BadInput("--design '" + o.design + "': unknown (known: lhs, uniform, normal)");
+  std::vector<std::vector<std::string>> samples;  // settings of each design point
+  if (o.sample > 0) {
+    if (o.sample > 100000) throw BadInput("--sample " + std::to_string(o.sample) + ": more than 100000 runs");
+    for (const auto& pt : sample_design(ranges, o.sample, o.design, o.seed)) {
+      std::vector<std::string> set;
+      for (size_t k = 0; k < ranges.size(); ++k) set.push_back(ranges[k].key + "=" + sample_text(pt[k]));
+      samples.push_back(std::move(set));
+    }
+    json r = json::array();
+    for (const auto& x : ranges) r.push_back({{"key", x.key}, {"lo", x.lo}, {"hi", x.hi}});
+    p.sample = {{"n", o.sample}, {"design", o.design}, {"seed", o.seed}, {"ranges", r}};
+    for (const auto& x : ranges) p.columns.push_back(x.key);
+  }
   for (const std::string& g : o.grid) {
     GridAxis a = parse_grid(g);
     if (!keys.insert(a.key).second) throw BadInput("--grid: the key '" + a.key + "' is given twice");
@@ -290,6 +422,7 @@ Plan make_plan(const Options& o) {
       series.push_back(&a);
   }
   for (const auto& a : p.grid) p.columns.push_back(a.key);
+  p.inputs = p.columns;
 
   // Ranks of the tolerances, loosest first (for the fixed-step mapping).
   std::vector<double> tol_sorted;
@@ -310,8 +443,15 @@ Plan make_plan(const Options& o) {
   std::vector<Point> points;
   std::vector<size_t> idx(series.size(), 0);
   bool mapped = false, any_fixed = false;
+  // The design points (slowest), each with the Cartesian product of the grid.
+  if (samples.empty()) samples.emplace_back();
+  for (const std::vector<std::string>& sample : samples)
   for (bool more = true; more;) {
     Point base_point;
+    for (const std::string& kv : sample) {
+      base_point.settings.push_back(kv);
+      base_point.values[kv.substr(0, kv.find('='))] = kv.substr(kv.find('=') + 1);
+    }
     for (size_t i = 0; i < series.size(); ++i) {
       const std::string& v = series[i]->values[idx[i]];
       base_point.settings.push_back(series[i]->key + "=" + v);
@@ -350,6 +490,25 @@ Plan make_plan(const Options& o) {
       idx[i] = 0;
     }
   }
+  // Model overrides name elements of the model: checked once here against the model spec (the
+  // first run and the ranges' ends), so that a misspelt name is one error, not every run failing.
+  auto check_model = [&](const std::vector<std::string>& settings, const std::string& culprit) {
+    const Scene sc = parse_with(o, settings, culprit);
+    if (sc.model_overrides.empty()) return;
+    Diagnostics d;
+    UrdfOptions uo = scene_model_options(sc, {});
+    uo.resolve_meshes = false;
+    try {
+      load_model_spec(sc.model, uo, d);
+    } catch (const InputError& e) {
+      if (culprit.empty() || e.where().file != "--set") throw BadInput(e.what());
+      throw BadInput(culprit + ": " + e.message());
+    }
+  };
+  if (!points.empty())
+    check_model(points.front().settings, points.front().settings.empty() ? "" : "--grid/--range (" + join(points.front().settings, " ") + ")");
+  for (const auto& r : ranges)
+    for (const double v : {r.lo, r.hi}) check_model({r.key + "=" + sample_text(v)}, "--range " + r.key);
   if (mapped && !step) {
     p.columns.push_back(kStep);
     p.step_note = kStepMapping;
@@ -370,8 +529,17 @@ Plan make_plan(const Options& o) {
     p.runs.push_back(std::move(r));
   }
 
-  // The reference: the scene's block, or a run at much tighter settings.
-  if (base.reference) {
+  // The reference: the scene's block, or a run at much tighter settings; none for a parameter
+  // study (a design, or model values on the grid) of a scene without a block, whose runs are
+  // different models, so that one tight run is no reference for them.
+  bool model_study = !ranges.empty();
+  for (const auto& k : p.inputs) model_study = model_study || k.rfind("model_overrides.", 0) == 0;
+  if (!base.reference && model_study) {
+    if (!o.reference_sets.empty())
+      throw BadInput("--reference-set: a parameter study (--sample, or model_overrides on the grid) makes no reference run");
+    p.no_reference = true;
+    p.reference_description = "nothing: a parameter study without a reference block in the scene measures no error";
+  } else if (base.reference) {
     if (!o.reference_sets.empty())
       throw BadInput("--reference-set: the scene has a reference block, so the sweep makes no reference run");
     p.scene_reference = true;
@@ -405,6 +573,19 @@ Plan make_plan(const Options& o) {
     for (const auto& s : r.settings) shown.push_back(s.rfind("solver.", 0) == 0 ? s.substr(7) : s);
     p.reference_description = "a reference run made by the sweep (" + join(shown, " ") + "), compared on " + p.reference_output + ".csv";
   }
+  p.error_columns = error_columns(o.error_columns);
+  if (!p.error_columns.empty()) {
+    if (p.no_reference) throw BadInput("--error-columns: " + p.reference_description);
+    // The compared columns, where they are known before any run: the reference block's, or the
+    // vehicle channels'.
+    std::vector<std::string> known;
+    if (base.reference) known = base.reference->columns;
+    else if (p.reference_output == "channels") known.assign(VehicleChannels::columns().begin() + 1, VehicleChannels::columns().end());
+    for (const auto& col : p.error_columns)
+      if (!known.empty() && std::find(known.begin(), known.end(), col) == known.end())
+        throw BadInput("--error-columns: '" + col + "' is not a compared column of " + (base.reference ? base.reference->output : p.reference_output) +
+                       ".csv (" + join(known, ", ") + ")");
+  }
   return p;
 }
 
@@ -430,7 +611,7 @@ json plan_json(const Plan& p) {
     return x;
   };
   auto& ref = j["reference"] = json::object();
-  ref["kind"] = p.scene_reference ? "scene" : "run";
+  ref["kind"] = p.scene_reference ? "scene" : p.no_reference ? "none" : "run";
   ref["description"] = p.reference_description;
   if (p.reference_run) {
     ref["run"] = run(*p.reference_run);
@@ -438,6 +619,9 @@ json plan_json(const Plan& p) {
   }
   auto& runs = j["runs"] = json::array();
   for (const auto& r : p.runs) runs.push_back(run(r));
+  j["inputs"] = p.inputs;
+  if (!p.sample.is_null()) j["sample"] = p.sample;
+  if (!p.error_columns.empty()) j["error_columns"] = p.error_columns;
   return j;
 }
 
@@ -468,8 +652,12 @@ Plan plan_from_json(const fs::path& file) {
     };
     const json& ref = j.at("reference");
     p.scene_reference = ref.at("kind") == "scene";
+    p.no_reference = ref.at("kind") == "none";
     p.reference_description = ref.value("description", std::string());
-    if (!p.scene_reference) {
+    p.inputs = j.value("inputs", p.columns);
+    if (j.contains("sample")) p.sample = j["sample"];
+    p.error_columns = j.value("error_columns", std::vector<std::string>());
+    if (!p.scene_reference && !p.no_reference) {
       p.reference_run = run(ref.at("run"));
       p.reference_output = ref.at("output").get<std::string>();
     }
@@ -563,7 +751,33 @@ struct Row {
   double tolerance = kNaN, step = kNaN;
   std::string series;
   double accuracy = kNaN;  // tolerance (adaptive) or step (fixed): larger is looser
+  std::vector<std::pair<std::string, double>> metrics;  // ISO 7401 figures (summary.json), in its order
+  std::vector<ColumnError> column_errors;               // per compared column
 };
+
+// The ISO 7401 step-steer figures of a summary.json as metric columns ("yaw_rate_deg_s.steady_state").
+std::vector<std::pair<std::string, double>> iso_metrics(const json& j) {
+  std::vector<std::pair<std::string, double>> m;
+  if (!j.contains("iso7401") || !j["iso7401"].is_object()) return m;
+  for (const auto& [channel, figures] : j["iso7401"].items())
+    for (const char* f : {"steady_state", "response_time_s", "peak_value", "peak_time_s", "overshoot"})
+      if (figures.is_object() && figures.contains(f))
+        m.emplace_back(channel + "." + f, figures[f].is_number() ? figures[f].get<double>() : kNaN);
+  return m;
+}
+
+std::vector<ColumnError> column_errors_of(const json& per_column) {
+  std::vector<ColumnError> out;
+  for (const auto& c : per_column) {
+    ColumnError e;
+    e.column = c.value("column", std::string());
+    e.max_abs = c.contains("max_abs") && c["max_abs"].is_number() ? c["max_abs"].get<double>() : kNaN;
+    e.worst_t = c.contains("worst_t") && c["worst_t"].is_number() ? c["worst_t"].get<double>() : kNaN;
+    e.reference_range = c.value("reference_range", 0.0);
+    out.push_back(e);
+  }
+  return out;
+}
 
 std::optional<json> read_summary(const fs::path& dir, std::string& why) {
   std::ifstream in(dir / "summary.json");
@@ -622,6 +836,7 @@ void read_row(Row& row) {
   row.tolerance = number_at(j, "tolerance");
   row.step = number_at(j, "step");
   row.accuracy = is_fixed_step(row.integrator) ? row.step : row.tolerance;
+  if (row.status == "ok") row.metrics = iso_metrics(j);
 }
 
 // The scene copy of a run folder with its overrides (for the reference block).
@@ -649,6 +864,7 @@ void error_from_scene_reference(Row& row) {
       return;
     }
     row.error = number_at(e, "max_abs");
+    if (e.contains("per_column")) row.column_errors = column_errors_of(e["per_column"]);
     row.worst_column = e.value("worst_column", std::string());
     row.worst_t = number_at(e, "worst_t");
     row.error_source = "scene reference: " + e.value("source", std::string("the scene's reference block"));
@@ -664,6 +880,7 @@ void error_from_scene_reference(Row& row) {
   try {
     const ReferenceError e = compare_with_reference(*scene->reference, row.dir.string());
     row.error = e.max_abs;
+    row.column_errors = e.per_column;
     row.worst_column = e.worst_column;
     row.worst_t = e.worst_t;
     row.error_source = "scene reference: " + e.source;
@@ -675,6 +892,7 @@ void error_from_scene_reference(Row& row) {
 
 struct Collected {
   std::vector<Row> rows;
+  std::vector<std::string> metric_names;  // union of the rows' metrics, in order of appearance
   std::string reference_note;  // what the errors are measured against
   bool reference_ok = true;
 };
@@ -704,7 +922,9 @@ Collected collect_rows(const Plan& p) {
     row.dir = r.dir;
     row.values = r.values;
     read_row(row);
-    if (row.status == "ok") {
+    if (row.status == "ok" && p.no_reference) {
+      row.error_source = "none (a parameter study)";
+    } else if (row.status == "ok") {
       if (p.scene_reference) {
         error_from_scene_reference(row);
       } else if (!c.reference_ok) {
@@ -714,6 +934,7 @@ Collected collect_rows(const Plan& p) {
         try {
           const ReferenceError e = compare_runs(row.dir.string(), ref->dir.string(), p.reference_output);
           row.error = e.max_abs;
+          row.column_errors = e.per_column;
           row.worst_column = e.worst_column;
           row.worst_t = e.worst_t;
         } catch (const InputError& e) {
@@ -725,6 +946,8 @@ Collected collect_rows(const Plan& p) {
     std::vector<std::string> label;
     for (const auto& k : series_keys) label.push_back(row.values[k]);
     row.series = label.empty() ? (row.method.empty() ? std::string("runs") : row.method + ", " + row.integrator) : join(label, ", ");
+    for (const auto& [name, v] : row.metrics)
+      if (std::find(c.metric_names.begin(), c.metric_names.end(), name) == c.metric_names.end()) c.metric_names.push_back(name);
     c.rows.push_back(std::move(row));
   }
   return c;
@@ -745,22 +968,63 @@ std::string full(double x) {
 }
 std::string integer(long x) { return x < 0 ? "" : std::to_string(x); }
 
+const ColumnError* column_error(const Row& r, const std::string& column) {
+  for (const ColumnError& e : r.column_errors)
+    if (e.column == column) return &e;
+  return nullptr;
+}
+
+double metric(const Row& r, const std::string& name) {
+  for (const auto& [n, v] : r.metrics)
+    if (n == name) return v;
+  return kNaN;
+}
+
 void write_sweep_csv(const Plan& p, const Collected& c, const fs::path& path) {
   std::ofstream f(path);
   std::vector<std::string> header = {"id"};
   header.insert(header.end(), p.columns.begin(), p.columns.end());
   for (const char* h : {"status", "error", "error_source", "worst_column", "worst_t", "wall_time_s", "cpu_time_s", "steps", "rhs_evaluations", "factorizations",
-                        "projection_iterations", "max_position_violation", "message"})
+                        "projection_iterations", "max_position_violation"})
     header.push_back(h);
+  for (const auto& col : p.error_columns) header.insert(header.end(), {csv_field("error_" + col), csv_field("rel_error_" + col)});
+  for (const auto& m : c.metric_names) header.push_back(csv_field(m));
+  header.push_back("message");
   f << join(header, ",") << "\n";
   for (const Row& r : c.rows) {
     std::vector<std::string> v = {csv_field(r.id)};
     for (const auto& k : p.columns) v.push_back(csv_field(r.values.count(k) ? r.values.at(k) : ""));
     v.insert(v.end(), {r.status, full(r.error), csv_field(r.error_source), csv_field(r.worst_column), full(r.worst_t), full(r.wall), full(r.cpu), integer(r.steps), integer(r.rhs),
-                       integer(r.factorizations), integer(r.projection_iterations), full(r.max_pi), csv_field(r.message)});
+                       integer(r.factorizations), integer(r.projection_iterations), full(r.max_pi)});
+    for (const auto& col : p.error_columns) {
+      const ColumnError* e = column_error(r, col);
+      v.push_back(e ? full(e->max_abs) : "");
+      v.push_back(e && e->reference_range > 0 ? full(e->max_abs / e->reference_range) : "");
+    }
+    for (const auto& m : c.metric_names) v.push_back(full(metric(r, m)));
+    v.push_back(csv_field(r.message));
     f << join(v, ",") << "\n";
   }
   if (!f) throw std::runtime_error("cannot write " + path.string());
+}
+
+// The unit of an output column from its name (loopsim's CSVs spell it as a suffix).
+std::string unit_of(const std::string& column) {
+  auto ends = [&](const char* suffix) {
+    const std::string x = suffix;
+    return column.size() >= x.size() && column.compare(column.size() - x.size(), x.size(), x) == 0;
+  };
+  if (ends("_deg_s")) return "deg/s";
+  if (ends("_m_s2")) return "m/s^2";
+  if (ends("_m_s")) return "m/s";
+  if (ends("_deg")) return "deg";
+  if (ends("_n")) return "N";
+  if (ends("_g")) return "g";
+  if (ends("_m")) return "m";
+  if (ends(".x") || ends(".y") || ends(".z")) return "m";
+  if (ends(".vx") || ends(".vy") || ends(".vz")) return "m/s";
+  if (ends(".qw") || ends(".qx") || ends(".qy") || ends(".qz")) return "1";
+  return "its unit";
 }
 
 bool drawable(const Row& r) { return r.status == "ok" && std::isfinite(r.error) && r.error > 0 && r.cpu > 0; }
@@ -796,27 +1060,46 @@ std::string write_diagram(const Plan& p, const Collected& c, const fs::path& pat
     if (list.size() >= 90 && not_drawn.size() > 1) list += ", ...";
     ptitle += "; not drawn: " + list;
   }
-  panel.title = ptitle;
-  panel.x.label = "CPU time [s]";
-  panel.x.log = true;
-  panel.y.label = "max abs error";
-  panel.y.log = true;
+  // One panel for the old figure (the largest difference over every column), or one per
+  // --error-columns column, in that column's unit.
   bool any = false;
-  for (const auto& name : order) {
-    auto pts = by_series[name];
-    std::stable_sort(pts.begin(), pts.end(), [](const Row* a, const Row* b) { return a->accuracy > b->accuracy; });
-    render::Series s;
-    s.label = name;
-    s.markers = true;
-    for (const Row* r : pts) {
-      s.x.push_back(r->cpu);
-      s.y.push_back(r->error);
+  auto add_panel = [&](const std::string& title, const std::string& ylabel, const std::function<double(const Row&)>& y) {
+    render::Panel panel;
+    panel.title = title;
+    panel.x.label = "CPU time [s]";
+    panel.x.log = true;
+    panel.y.label = ylabel;
+    panel.y.log = true;
+    for (const auto& name : order) {
+      auto pts = by_series[name];
+      std::stable_sort(pts.begin(), pts.end(), [](const Row* a, const Row* b) { return a->accuracy > b->accuracy; });
+      render::Series s;
+      s.label = name;
+      s.markers = true;
+      for (const Row* r : pts) {
+        s.x.push_back(r->cpu);
+        s.y.push_back(y(*r));
+        any = any || (std::isfinite(s.y.back()) && s.y.back() > 0);
+      }
+      panel.series.push_back(std::move(s));
     }
-    any = any || !pts.empty();
-    panel.series.push_back(std::move(s));
+    f.panels.push_back(std::move(panel));
+  };
+  if (p.error_columns.empty()) {
+    add_panel(ptitle, "max abs error", [](const Row& r) { return r.error; });
+  } else {
+    f.height = 0;  // 300 px per panel
+    f.title += "; " + ptitle.substr(0, ptitle.find(';'));
+    for (size_t i = 0; i < p.error_columns.size(); ++i) {
+      const std::string& col = p.error_columns[i];
+      add_panel(i == 0 && !not_drawn.empty() ? col + ptitle.substr(ptitle.find(';')) : col, "abs error in " + col + " [" + unit_of(col) + "]",
+                [&col](const Row& r) {
+                  const ColumnError* e = column_error(r, col);
+                  return e ? e->max_abs : kNaN;
+                });
+    }
   }
   if (!any) return "  work_precision.png not written: no run with an error to draw";
-  f.panels.push_back(std::move(panel));
   try {
     render::write_figure_png(path.string(), f);
   } catch (const std::exception& e) {
@@ -897,6 +1180,176 @@ void print_pareto(const Plan& p, const Collected& c, std::ostream& out, const fs
   }
 }
 
+// ---------------------------------------------------------------------------------------------
+// Sensitivity: a linear fit per metric over the numeric inputs that vary
+
+std::optional<double> as_number(const std::string& s) {
+  if (s.empty()) return std::nullopt;
+  char* end = nullptr;
+  const double x = std::strtod(s.c_str(), &end);
+  if (*end != '\0' || !std::isfinite(x)) return std::nullopt;
+  return x;
+}
+
+// The plot's palette (render/plot.hpp's automatic one, given explicitly so that an input's fitted
+// line has its points' colour).
+const std::vector<std::array<std::uint8_t, 4>> kPalette = {{31, 119, 180, 255}, {255, 127, 14, 255}, {44, 160, 44, 255}, {214, 39, 40, 255},
+                                                           {148, 103, 189, 255}, {140, 86, 75, 255}, {227, 119, 194, 255}, {23, 190, 207, 255}};
+
+struct Sensitivity {
+  std::string metric;
+  std::vector<double> effect;  // per input: change of the metric over the input's sampled range
+  double mean = kNaN, r2 = kNaN;
+  size_t runs = 0;
+};
+
+// y = b0 + sum_k b_k u_k with u_k the input scaled to [0, 1] over its sampled range, by least
+// squares over the ok runs: b_k is the metric's change from the low to the high end of input k
+// with the others held (exact for a linear response; R^2 says how linear it is).
+std::string write_sensitivity(const Plan& p, const Collected& c, const fs::path& dir, std::ostream& out) {
+  std::vector<std::string> inputs;
+  std::vector<double> lo, hi;
+  std::vector<const Row*> ok;
+  for (const Row& r : c.rows)
+    if (r.status == "ok") ok.push_back(&r);
+  for (const auto& k : p.inputs) {
+    double a = std::numeric_limits<double>::infinity(), b = -a;
+    bool numeric = !ok.empty();
+    for (const Row* r : ok) {
+      const auto x = as_number(r->values.count(k) ? r->values.at(k) : "");
+      if (!x) numeric = false;
+      else a = std::min(a, *x), b = std::max(b, *x);
+    }
+    if (numeric && b > a) inputs.push_back(k), lo.push_back(a), hi.push_back(b);
+  }
+  std::error_code ec;
+  fs::remove(dir / "sensitivity.csv", ec);
+  fs::remove(dir / "sensitivity.png", ec);
+  if (inputs.empty()) return "";
+  std::vector<std::string> metrics = c.metric_names;
+  for (const char* m : {"error", "max_position_violation", "steps"}) metrics.push_back(m);
+  auto value = [](const Row& r, const std::string& m) {
+    if (m == "error") return r.error;
+    if (m == "max_position_violation") return r.max_pi;
+    if (m == "steps") return r.steps < 0 ? kNaN : static_cast<double>(r.steps);
+    return metric(r, m);
+  };
+  const size_t K = inputs.size();
+  std::vector<Sensitivity> fits;
+  for (const auto& m : metrics) {
+    std::vector<const Row*> use;
+    for (const Row* r : ok)
+      if (std::isfinite(value(*r, m))) use.push_back(r);
+    if (use.size() < K + 2) continue;  // at least one degree of freedom for R^2
+    Eigen::MatrixXd X(use.size(), K + 1);
+    Eigen::VectorXd y(use.size());
+    for (size_t i = 0; i < use.size(); ++i) {
+      X(i, 0) = 1;
+      for (size_t k = 0; k < K; ++k) X(i, k + 1) = (*as_number(use[i]->values.at(inputs[k])) - lo[k]) / (hi[k] - lo[k]);
+      y(i) = value(*use[i], m);
+    }
+    Sensitivity f;
+    f.metric = m;
+    f.runs = use.size();
+    f.mean = y.mean();
+    const double ss_tot = (y.array() - f.mean).square().sum();
+    if (!(ss_tot > 0)) continue;  // the metric does not change
+    const Eigen::VectorXd b = X.colPivHouseholderQr().solve(y);
+    f.r2 = 1 - (y - X * b).squaredNorm() / ss_tot;
+    for (size_t k = 0; k < K; ++k) f.effect.push_back(b(k + 1));
+    fits.push_back(std::move(f));
+  }
+  if (fits.empty()) return "";
+  auto short_key = [](const std::string& k) { return k.rfind("model_overrides.", 0) == 0 ? k.substr(16) : k; };
+  auto pct = [](const Sensitivity& f, size_t k) { return std::abs(f.mean) > 0 ? 100 * f.effect[k] / std::abs(f.mean) : kNaN; };
+  {
+    std::ofstream csv(dir / "sensitivity.csv");
+    csv << "metric,input,input_lo,input_hi,effect,effect_percent_of_mean,metric_mean,r2,runs\n";
+    for (const auto& f : fits)
+      for (size_t k = 0; k < K; ++k)
+        csv << csv_field(f.metric) << "," << csv_field(inputs[k]) << "," << full(lo[k]) << "," << full(hi[k]) << "," << full(f.effect[k]) << ","
+            << full(pct(f, k)) << "," << full(f.mean) << "," << full(f.r2) << "," << f.runs << "\n";
+  }
+  out << "Sensitivity (a linear fit per metric over " << ok.size() << " ok runs; effect = the metric's change from the low to the high end of\n"
+      << "each input's sampled range, the others held; in % of the metric's mean):\n";
+  std::vector<std::string> head = {"metric", "mean", "R^2"};
+  for (const auto& k : inputs) head.push_back(short_key(k));
+  std::vector<std::vector<std::string>> cells;
+  for (const auto& f : fits) {
+    std::vector<std::string> v = {f.metric, fmt(f.mean, 4), fmt(f.r2, 3)};
+    for (size_t k = 0; k < K; ++k) v.push_back(fmt(f.effect[k], 3) + " (" + fmt(pct(f, k), 2) + " %)");
+    cells.push_back(std::move(v));
+  }
+  std::vector<size_t> w(head.size());
+  for (size_t i = 0; i < head.size(); ++i) {
+    w[i] = head[i].size();
+    for (const auto& v : cells) w[i] = std::max(w[i], v[i].size());
+  }
+  auto line = [&](const std::vector<std::string>& v) {
+    std::string l = " ";
+    for (size_t i = 0; i < v.size(); ++i) l += " " + (i ? std::string(w[i] - v[i].size(), ' ') + v[i] : v[i] + std::string(w[i] - v[i].size(), ' '));
+    out << l << "\n";
+  };
+  line(head);
+  for (const auto& v : cells) line(v);
+
+  // The plot: the metrics the inputs move most (largest |effect| in % of the mean), each against
+  // every input scaled to its range, with the fitted line of that input through the mean.
+  // Solver figures (error, pi, steps) are in the table, not the plot; metrics the fit explains
+  // poorly (R^2 < 0.9: noise, or a response far from linear) only when no other is left.
+  std::vector<const Sensitivity*> order, poor;
+  for (const auto& f : fits)
+    if (f.metric != "error" && f.metric != "max_position_violation" && f.metric != "steps") (f.r2 >= 0.9 ? order : poor).push_back(&f);
+  if (order.empty()) order = poor;
+  if (order.empty()) return "  sensitivity: " + (dir / "sensitivity.csv").string() + " (no plot: only solver figures vary)";
+  auto strength = [&](const Sensitivity* f) {
+    double m = 0;
+    for (size_t k = 0; k < K; ++k) m = std::max(m, std::isfinite(pct(*f, k)) ? std::abs(pct(*f, k)) : 0.0);
+    return m;
+  };
+  std::stable_sort(order.begin(), order.end(), [&](const Sensitivity* a, const Sensitivity* b) { return strength(a) > strength(b); });
+  if (order.size() > 4) order.resize(4);
+  render::Figure fig;
+  fig.width = 1100;
+  fig.title = "sensitivity: " + fs::path(p.scene).stem().string() + " (" + std::to_string(ok.size()) + " runs" +
+              (p.sample.is_null() ? std::string() : ", " + p.sample.value("design", std::string()) + " design") + ")";
+  for (const Sensitivity* f : order) {
+    render::Panel panel;
+    panel.title = f->metric + ": linear fit R^2 = " + fmt(f->r2, 3) + "; points = runs, lines = each input's fitted effect";
+    panel.x.label = "input scaled to its sampled range (0 = low, 1 = high)";
+    panel.y.label = f->metric + " [" + unit_of(f->metric.substr(0, f->metric.find('.'))) + "]";
+    if (f->metric.find(".overshoot") != std::string::npos) panel.y.label = f->metric + " [1]";
+    if (f->metric.find("_time_s") != std::string::npos) panel.y.label = f->metric + " [s]";
+    for (size_t k = 0; k < K; ++k) {
+      render::Series pts;
+      pts.label = short_key(inputs[k]) + ": " + fmt(f->effect[k], 3) + " (" + fmt(pct(*f, k), 2) + " %)";
+      pts.markers = true;
+      pts.line = false;
+      pts.rgba = kPalette[k % kPalette.size()];
+      for (const Row* r : ok)
+        if (std::isfinite(value(*r, f->metric))) {
+          pts.x.push_back((*as_number(r->values.at(inputs[k])) - lo[k]) / (hi[k] - lo[k]));
+          pts.y.push_back(value(*r, f->metric));
+        }
+      panel.series.push_back(std::move(pts));
+    }
+    for (size_t k = 0; k < K; ++k) {
+      render::Series fit;  // the colour of its points
+      fit.rgba = kPalette[k % kPalette.size()];
+      fit.x = {0.0, 1.0};
+      fit.y = {f->mean - 0.5 * f->effect[k], f->mean + 0.5 * f->effect[k]};
+      panel.series.push_back(std::move(fit));
+    }
+    fig.panels.push_back(std::move(panel));
+  }
+  try {
+    render::write_figure_png((dir / "sensitivity.png").string(), fig);
+  } catch (const std::exception& e) {
+    return std::string("  sensitivity.png not written: ") + e.what();
+  }
+  return "  sensitivity: " + (dir / "sensitivity.csv").string() + ", plot " + (dir / "sensitivity.png").string();
+}
+
 // sweep.csv, the diagram, the table and the front. Exit code: 1 when no run succeeded or the
 // reference run did not.
 int report(const Plan& p, const fs::path& out_dir) {
@@ -912,10 +1365,37 @@ int report(const Plan& p, const fs::path& out_dir) {
   if (!p.step_note.empty()) out << "  " << p.step_note << ".\n";
   print_table(p, c, out);
   print_pareto(p, c, out, out_dir / "pareto.csv");
+  const std::string sensitivity = write_sensitivity(p, c, out_dir, out);
   out << "  table: " << (out_dir / "sweep.csv").string() << "\n" << diagram << "\n";
+  if (!sensitivity.empty()) out << sensitivity << "\n";
   std::cout << out.str();
+  // Runs not done (no summary.json, or one that never finished) and failed runs: their commands
+  // in missing.txt, for `parallel < missing.txt` or a Slurm array; `--resume` runs them here.
+  std::vector<std::string> missing, again;
+  std::vector<const RunSpec*> redo;
+  if (p.reference_run && !c.reference_ok) redo.push_back(&*p.reference_run);
+  for (size_t i = 0; i < c.rows.size(); ++i) {
+    if (c.rows[i].status == "missing") missing.push_back(c.rows[i].id);
+    if (c.rows[i].status == "missing" || c.rows[i].status == "failed") redo.push_back(&p.runs[i]);
+  }
+  std::error_code ec;
+  fs::remove(out_dir / "missing.txt", ec);
+  if (!redo.empty() && !p.exe.empty()) {
+    std::ofstream f(out_dir / "missing.txt");
+    for (const RunSpec* r : redo) f << job_line(p, *r) << "\n";
+  }
   if (!c.reference_ok) {
     std::cerr << "loopsim sweep:0: error: the reference run did not succeed; no error could be measured\n";
+    return kExitFailed;
+  }
+  if (!missing.empty()) {
+    std::string ids;
+    for (size_t i = 0; i < missing.size() && i < 10; ++i) ids += (i ? ", " : "") + missing[i];
+    if (missing.size() > 10) ids += ", ...";
+    std::cerr << "loopsim sweep:0: error: " << missing.size() << " of " << c.rows.size() << " runs missing (" << ids
+              << "): not in the table; run them (" << (p.exe.empty() ? std::string("the sweep again with --resume")
+                                                                      : (out_dir / "missing.txt").string() + ", or the sweep again with --resume")
+              << "), then collect again\n";
     return kExitFailed;
   }
   if (n_ok == 0) {
@@ -972,6 +1452,7 @@ Plan plan_from_run_dirs(const std::vector<fs::path>& dirs) {
     p.runs.push_back(std::move(r));
   }
   std::sort(p.runs.begin(), p.runs.end(), [](const RunSpec& a, const RunSpec& b) { return a.id < b.id; });
+  p.inputs = p.columns;
   if (reference) {
     RunSpec r;
     r.id = "reference";
@@ -1026,6 +1507,7 @@ int collect(const Options& o) {
       default_out = parent.filename() == "runs" ? parent.parent_path() : parent;
     }
   }
+  if (!o.error_columns.empty()) plan->error_columns = error_columns(o.error_columns);
   return report(*plan, o.out.empty() ? default_out : fs::absolute(o.out));
 }
 
@@ -1064,13 +1546,43 @@ void write_plan_files(const Plan& p, int jobs) {
 
 int sweep(const Options& o) {
   if (!o.collect.empty()) {
-    if (!o.scene.empty() || !o.grid.empty() || o.plan_only)
-      throw BadInput("--collect builds the table from finished runs: give no SCENE, --grid or --plan-only with it");
+    if (!o.scene.empty() || !o.grid.empty() || o.plan_only || o.sample || !o.ranges.empty() || o.resume)
+      throw BadInput("--collect builds the table from finished runs: give no SCENE, --grid, --sample, --range, --resume or --plan-only with it");
     return collect(o);
   }
   if (o.scene.empty()) throw BadInput("give a SCENE.yaml to sweep, or --collect DIR... to collect finished runs");
   const int jobs = o.jobs > 0 ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
+  if (o.resume && o.plan_only)
+    throw BadInput("--resume runs the missing and failed runs here; for other machines, `--collect DIR` writes their commands to DIR/missing.txt");
   const Plan p = make_plan(o);
+  // --resume: the same plan as the folder's, and only the runs without an ok summary.json.
+  std::set<std::string> done;
+  if (o.resume) {
+    if (!fs::exists(p.base / "plan.json"))
+      throw BadInput("--resume: " + (p.base / "plan.json").string() + " does not exist (no sweep to resume in this folder; check --out)");
+    const Plan old = plan_from_json(p.base / "plan.json");
+    auto same = [](const RunSpec& a, const RunSpec& b) { return a.id == b.id && a.settings == b.settings; };
+    std::string why;
+    if (old.scene != p.scene) why = "its scene is " + old.scene;
+    else if (old.sets != p.sets) why = "its --set values are " + join(old.sets, " ");
+    else if (old.runs.size() != p.runs.size()) why = "it has " + std::to_string(old.runs.size()) + " runs, this one " + std::to_string(p.runs.size());
+    else if (old.reference_run.has_value() != p.reference_run.has_value() || (p.reference_run && !same(*old.reference_run, *p.reference_run)))
+      why = "its reference run differs";
+    for (size_t i = 0; why.empty() && i < p.runs.size(); ++i)
+      if (!same(old.runs[i], p.runs[i])) why = "its run " + old.runs[i].id + " (" + join(old.runs[i].settings, " ") + ") differs from " + p.runs[i].id;
+    if (!why.empty())
+      throw BadInput("--resume: " + (p.base / "plan.json").string() + " is another plan (" + why +
+                     "); resume with the arguments that made it, or choose another --out");
+    std::vector<const RunSpec*> all;
+    if (p.reference_run) all.push_back(&*p.reference_run);
+    for (const auto& r : p.runs) all.push_back(&r);
+    for (const RunSpec* r : all) {
+      Row row;
+      row.dir = r->dir;
+      read_row(row);
+      if (row.status == "ok") done.insert(r->id);
+    }
+  }
   write_plan_files(p, jobs);
   const size_t n = p.runs.size() + (p.reference_run ? 1 : 0);
   if (o.plan_only) {
@@ -1086,8 +1598,10 @@ int sweep(const Options& o) {
     return kExitOk;
   }
   std::vector<const RunSpec*> queue;
-  if (p.reference_run) queue.push_back(&*p.reference_run);  // first: usually the longest
-  for (const auto& r : p.runs) queue.push_back(&r);
+  if (p.reference_run && !done.count(p.reference_run->id)) queue.push_back(&*p.reference_run);  // first: usually the longest
+  for (const auto& r : p.runs)
+    if (!done.count(r.id)) queue.push_back(&r);
+  if (o.resume) std::cerr << "sweep: resuming: " << done.size() << " runs done, " << queue.size() << " to run\n";
   std::cerr << "sweep: " << queue.size() << " runs, " << jobs << " at a time, in " << (p.base / "runs").string() << "/\n";
   if (p.reference_run) std::cerr << "sweep: no reference block in the scene: " << p.reference_description << "\n";
   const auto t0 = std::chrono::steady_clock::now();
@@ -1118,6 +1632,18 @@ std::function<int()> add_sweep(CLI::App& app) {
                   "(e.g. --reference-set solver.integrator=rk4 --reference-set solver.step=1e-5 for a scene with corners in its input tables)")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  cmd->add_option("--sample", opts->sample, "N runs from a sampling design over the --range keys (with the --grid product at each point)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--range", opts->ranges, "KEY=LO:HI: a key the --sample design varies over [LO, HI] (repeatable)")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  cmd->add_option("--design", opts->design,
+                  "lhs (Latin hypercube, default), uniform (independent), normal (mean (LO+HI)/2, sd (HI-LO)/4, truncated to [LO, HI])");
+  cmd->add_option("--seed", opts->seed, "Seed of the design (default 1): the same seed gives the same runs on any machine");
+  cmd->add_option("--error-columns", opts->error_columns,
+                  "COL1,COL2,...: the error per column (absolute, and relative to the column's range in the reference) in sweep.csv, "
+                  "and one work-precision panel per column in its unit (without: one panel, the largest difference over every column)");
+  cmd->add_flag("--resume", opts->resume, "Run only the runs of DIR/plan.json (same arguments) that have no ok summary.json: the missing and failed ones");
   cmd->add_option("--jobs", opts->jobs, "Runs at once (default: the number of cores)")->check(CLI::PositiveNumber);
   cmd->add_option("--out", opts->out, "Sweep folder (default out/<scene name>_sweep): runs/<id>/, sweep.csv, work_precision.png");
   cmd->add_flag("--plan-only", opts->plan_only,
