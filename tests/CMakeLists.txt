@@ -33,7 +33,8 @@ loopsim_add_test(test_render render/test_draw_list.cpp render/test_renderer.cpp 
 target_link_libraries(test_render PRIVATE loopsim::render)
 loopsim_add_test(test_plot render/test_plot.cpp)
 target_link_libraries(test_plot PRIVATE loopsim::render)
-loopsim_add_test(test_cli cli/test_check.cpp cli/test_run.cpp cli/test_sweep.cpp cli/test_closures_cli.cpp)
+loopsim_add_test(test_cli cli/test_check.cpp cli/test_run.cpp cli/test_sweep.cpp cli/test_closures_cli.cpp
+  cli/test_study.cpp)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_cli loopsim)
 loopsim_add_test(test_robustness cli/test_robustness.cpp)
@@ -42,3 +43,7 @@ add_dependencies(test_robustness loopsim)
 if(LOOPSIM_FUZZ)
   add_subdirectory(fuzz)
 endif()
+# The sweep plan through a real single-node Slurm (tools/slurm-local); skipped, with Slurm's reason,
+# where its daemons cannot start.
+add_test(NAME slurm_sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_slurm.sh $<TARGET_FILE:loopsim> ${PROJECT_SOURCE_DIR}/models ${PROJECT_SOURCE_DIR}/tools)
+set_tests_properties(slurm_sweep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400)

@@ -32,6 +32,7 @@
 #include <memory>
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -257,7 +258,7 @@ std::vector<std::vector<double>> sample_design(const std::vector<SampleRange>& r
         double x;
         do {
           const double u1 = 1.0 - rng.uniform(), u2 = rng.uniform();  // u1 in (0, 1]
-          x = mean + sd * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+          x = mean + sd * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
         } while (x < lo || x > hi);
         pts[i][k] = x;
       }
@@ -1118,12 +1119,19 @@ std::string settings_of(const Plan& p, const Row& r) {
 void print_table(const Plan& p, const Collected& c, std::ostream& out) {
   std::vector<std::string> head = {"id"};
   for (const auto& k : p.columns) head.push_back(k.rfind("solver.", 0) == 0 ? k.substr(7) : k);
-  for (const char* h : {"status", "error", "cpu s", "wall s", "steps", "rhs", "factor.", "proj.it", "max pi", "worst at"}) head.push_back(h);
+  head.insert(head.end(), {"status", "error"});
+  for (const auto& col : p.error_columns) head.push_back(col + " [" + unit_of(col) + "]");
+  for (const char* h : {"cpu s", "wall s", "steps", "rhs", "factor.", "proj.it", "max pi", "worst at"}) head.push_back(h);
   std::vector<std::vector<std::string>> cells;
   for (const Row& r : c.rows) {
     std::vector<std::string> v = {r.id};
     for (const auto& k : p.columns) v.push_back(r.values.count(k) && !r.values.at(k).empty() ? r.values.at(k) : "-");
-    v.insert(v.end(), {r.status, fmt(r.error), fmt(r.cpu, 4), fmt(r.wall, 4), integer(r.steps), integer(r.rhs), integer(r.factorizations),
+    v.insert(v.end(), {r.status, fmt(r.error)});
+    for (const auto& col : p.error_columns) {
+      const ColumnError* e = column_error(r, col);
+      v.push_back(e ? fmt(e->max_abs) : "-");
+    }
+    v.insert(v.end(), {fmt(r.cpu, 4), fmt(r.wall, 4), integer(r.steps), integer(r.rhs), integer(r.factorizations),
                        integer(r.projection_iterations), fmt(r.max_pi),
                        r.worst_column.empty() ? std::string() : r.worst_column + " t=" + fmt(r.worst_t, 4)});
     cells.push_back(std::move(v));
