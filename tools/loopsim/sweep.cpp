@@ -1316,6 +1316,12 @@ std::string write_sensitivity(const Plan& p, const Collected& c, const fs::path&
     return m;
   };
   std::stable_sort(order.begin(), order.end(), [&](const Sensitivity* a, const Sensitivity* b) { return strength(a) > strength(b); });
+  // A vehicle study: the steady-state ISO 7401 figures (yaw rate, lateral acceleration, roll,
+  // sideslip) are what is compared first; other studies: the four metrics moved most.
+  std::vector<const Sensitivity*> steady;
+  for (const auto& f : fits)
+    if (f.metric.size() > 13 && f.metric.compare(f.metric.size() - 13, 13, ".steady_state") == 0) steady.push_back(&f);
+  if (!steady.empty()) order = steady;
   if (order.size() > 4) order.resize(4);
   render::Figure fig;
   fig.width = 1100;
