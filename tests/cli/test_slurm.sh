@@ -20,8 +20,14 @@ eval "$env_line"
 study=(sweep "$models/scenes/jturn.yaml" --set render.enabled=false --set 'outputs.bodies=[]' --sample 3 --seed 5
        --range model_overrides.antiroll_bar.front_arb.stiffness=60000:110000 --range model_overrides.antiroll_bar.rear_arb.stiffness=40000:80000)
 "$exe" "${study[@]}" --plan-only --out "$work/slurm_study" >/dev/null
-# --wait: sbatch returns when every array task has ended, with the array's worst exit code.
-timeout 300 sbatch --wait --quiet "$work/slurm_study/sweep.sbatch" || { echo "sbatch failed"; cat "$work"/slurm_study/slurm-*.out; exit 1; }
+# Submitted, then polled every 0.2 s until no task is pending or running (sbatch --wait polls every
+# 10 s); every task must have COMPLETED (the controller keeps finished jobs' records for MinJobAge).
+jid=$(sbatch --parsable "$work/slurm_study/sweep.sbatch")
+for _ in $(seq 1500); do [[ -z "$(squeue -h -j "$jid" 2>/dev/null)" ]] && break; sleep 0.2; done
+states=$(scontrol show job "$jid" | grep -o 'JobState=[A-Z_]*' | sort | uniq -c | tr '\n' ' ')
+if [[ "$states" != *"3 JobState=COMPLETED"* ]]; then
+  echo "FAIL: the array's tasks: $states"; cat "$work"/slurm_study/slurm-*.out; exit 1
+fi
 "$exe" sweep --collect "$work/slurm_study" >/dev/null
 "$exe" "${study[@]}" --jobs 2 --out "$work/local_study" >/dev/null 2>&1
 # The tables without the two timing columns.

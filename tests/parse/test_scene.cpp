@@ -29,7 +29,7 @@ const std::string kModel = "model: m.urdf\n";
 const std::string kSolverKeys =
     "method, integrator, linear, tolerance, step, max_step, projection_tolerance, max_projection_iterations, "
     "projection_stall_factor, baumgarte_alpha, baumgarte_beta";
-const std::string kSceneKeys = "model, loops, base, duration, gravity, initial, effects, loads, vehicle, tires, steering, speed_control, aero, equilibrium, reference, solver, outputs, render, limits";
+const std::string kSceneKeys = "model, loops, base, duration, gravity, initial, effects, loads, vehicle, tires, steering, speed_control, aero, equilibrium, reference, solver, outputs, render, limits, model_overrides";
 const std::string kEffects = "gravity, springs, dampers, joint_damping, antiroll, bumpstops, tires, steering, speed_control, aero";
 
 // ---------------------------------------------------------------------------------------------
