@@ -398,3 +398,72 @@ TEST(SceneError, ControlCharactersAreRefusedBeforeYamlCppSeesThem) {
 
 }  // namespace
 }  // namespace loopsim
+
+// ---------------------------------------------------------------------------------------------
+// model_overrides: read here, applied to a RobotSpec (model/model_overrides.hpp)
+
+namespace loopsim {
+namespace {
+
+TEST(SceneModelOverrides, NestedDottedAndSetKeysInOrder) {
+  const Scene s = parse(kModel +
+                            "model_overrides:\n"
+                            "  antiroll_bar:\n"
+                            "    front_arb: {stiffness: 90000}\n"
+                            "  tire.fl.vertical:\n"
+                            "    stiffness: 3.0e5\n"
+                            "  joint.knee.xyz: [0, 0.1, 0]\n",
+                        {"model_overrides.spring_damper.f?_strut.free_length=0.6"});
+  ASSERT_EQ(s.model_overrides.size(), 4u);
+  const ModelOverride& bar = s.model_overrides[0];
+  EXPECT_EQ(bar.key, "antiroll_bar.front_arb.stiffness");
+  EXPECT_EQ(bar.element, "antiroll_bar");
+  EXPECT_EQ(bar.name, "front_arb");
+  EXPECT_EQ(bar.attribute, "stiffness");
+  EXPECT_EQ(bar.values, std::vector<double>{90000});
+  EXPECT_EQ(bar.where.prefix(), "t.yaml:4");
+  EXPECT_EQ(s.model_overrides[1].attribute, "vertical.stiffness");  // a tyre's GROUP.ATTR
+  EXPECT_EQ(s.model_overrides[1].text, "3.0e5");
+  EXPECT_EQ(s.model_overrides[2].values, (std::vector<double>{0, 0.1, 0}));
+  EXPECT_EQ(s.model_overrides[3].name, "f?_strut");
+  EXPECT_EQ(s.model_overrides[3].where.prefix(), "--set:0");
+}
+
+TEST(SceneModelOverrides, ApplyMatchesGlobsAndALaterOneWins) {
+  RobotSpec spec;
+  for (const char* n : {"fl_strut", "fr_strut", "rl_spring"}) {
+    SpringDamperSpec sd;
+    sd.name = n;
+    sd.stiffness = 1000;
+    spec.spring_dampers.push_back(sd);
+  }
+  TireSpec t;
+  t.name = "fl";
+  t.groups["vertical"]["stiffness"] = 2e5;
+  spec.tires.push_back(t);
+  const Scene s = parse(kModel, {"model_overrides.spring_damper.f?_strut.stiffness=2000", "model_overrides.spring_damper.fl_strut.stiffness=3000",
+                                 "model_overrides.tire.fl.vertical.stiffness=3e5"});
+  const auto applied = apply_model_overrides(s.model_overrides, spec);
+  EXPECT_EQ(spec.spring_dampers[0].stiffness, 3000);  // the later override
+  EXPECT_EQ(spec.spring_dampers[1].stiffness, 2000);
+  EXPECT_EQ(spec.spring_dampers[2].stiffness, 1000);  // not matched
+  EXPECT_EQ(spec.tires[0].groups["vertical"]["stiffness"], 3e5);
+  ASSERT_EQ(applied.size(), 3u);
+  EXPECT_EQ(applied[0].names, (std::vector<std::string>{"fl_strut", "fr_strut"}));
+  EXPECT_EQ(applied[1].previous, (std::vector<std::vector<double>>{{2000}}));  // what the first one left
+}
+
+TEST(SceneModelOverrides, KindsAttributesAndValuesAreCheckedAtTheirLine) {
+  EXPECT_EQ(error_of(kModel + "model_overrides:\n  bar: {x: {stiffness: 1}}\n"),
+            "t.yaml:3: error: unknown model element kind 'bar' in 'model_overrides.bar' (known: link, joint, loop, spring_damper, bump_stop, "
+            "antiroll_bar, tire)");
+  EXPECT_EQ(error_of(kModel + "model_overrides:\n  bump_stop:\n    fl: {stiffnes: 1}\n"),
+            "t.yaml:4: error: unknown attribute 'stiffnes' of bump_stop in 'model_overrides.bump_stop.fl.stiffnes' (known: stiffness, min_length, "
+            "max_length, predecessor_xyz, successor_xyz)");
+  EXPECT_EQ(error_of(kModel + "model_overrides:\n  link.arm.mass: [1, 2]\n"), "t.yaml:3: error: 'model_overrides.link.arm.mass' must be a number, not a list");
+  EXPECT_EQ(error_of(kModel + "model_overrides:\n  link.arm.mass: {value: 2}\n"), "t.yaml:3: error: 'model_overrides.link.arm.mass' must be a value, not a map");
+  EXPECT_EQ(error_of(kModel + "model_overrides:\n  link..mass: 2\n"), "t.yaml:3: error: an empty name in 'model_overrides.link..mass'");
+}
+
+}  // namespace
+}  // namespace loopsim

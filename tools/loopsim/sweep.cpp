@@ -1090,10 +1090,14 @@ std::string write_diagram(const Plan& p, const Collected& c, const fs::path& pat
     add_panel(ptitle, "max abs error", [](const Row& r) { return r.error; });
   } else {
     f.height = 0;  // 300 px per panel
-    f.title += "; " + ptitle.substr(0, ptitle.find(';'));
+    const auto semicolon = ptitle.find(';');
+    const std::string against = p.scene_reference ? "the scene's reference block"
+                                                  : ptitle.substr(ptitle.find("from ") + 5, semicolon == std::string::npos ? std::string::npos
+                                                                                                                           : semicolon - ptitle.find("from ") - 5);
     for (size_t i = 0; i < p.error_columns.size(); ++i) {
       const std::string& col = p.error_columns[i];
-      add_panel(i == 0 && !not_drawn.empty() ? col + ptitle.substr(ptitle.find(';')) : col, "abs error in " + col + " [" + unit_of(col) + "]",
+      add_panel("max abs difference in " + col + " from " + against + (i == 0 && semicolon != std::string::npos ? ptitle.substr(semicolon) : ""),
+                "abs error in " + col + " [" + unit_of(col) + "]",
                 [&col](const Row& r) {
                   const ColumnError* e = column_error(r, col);
                   return e ? e->max_abs : kNaN;
