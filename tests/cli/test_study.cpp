@@ -278,6 +278,17 @@ TEST(SweepStudy, JturnMetricsAndTheirSensitivity) {
   EXPECT_GT(effect, 0.0);
   EXPECT_TRUE(fs::exists(dir / "sensitivity.png"));
   EXPECT_NE(r.out.find("Sensitivity"), std::string::npos);
+  // Run folders collected without the plan: a study's runs have no reference, which is no error.
+  std::string folders;
+  for (const auto& row : rows) folders += " " + (dir / "runs" / row.at("id")).string();
+  const CliRun c = run_cli("sweep --collect" + folders + " --out " + (dir / "again").string());
+  ASSERT_EQ(c.status, 0) << c.err;
+  const auto again = read_rows(dir / "again" / "sweep.csv");
+  ASSERT_EQ(again.size(), 4u);
+  for (size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(again[i].at("status"), "ok") << again[i].at("message");
+    EXPECT_EQ(again[i].at(metric), rows[i].at(metric));
+  }
   fs::remove_all(dir);
 }
 

@@ -1490,6 +1490,10 @@ Plan plan_from_run_dirs(const std::vector<fs::path>& dirs) {
     p.reference_output = scene ? first_csv_output(*scene) : "";
     if (p.reference_output.empty()) throw BadInput("--collect: cannot tell which CSV to compare from " + (*reference / "scene.yaml").string());
     p.reference_description = "the reference run " + reference->string() + ", compared on " + p.reference_output + ".csv";
+  } else if (const auto scene = scene_of_run(p.runs.front().dir); scene && !scene->reference) {
+    // A parameter study's runs: nothing to measure an error against.
+    p.no_reference = true;
+    p.reference_description = "nothing: the runs' scene has no reference block and no run folder is named 'reference'";
   } else {
     p.scene_reference = true;
     p.reference_description = "the scene's reference block (no run folder named 'reference' among the folders)";
