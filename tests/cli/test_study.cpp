@@ -318,6 +318,9 @@ TEST(SweepErrors, PerColumnErrorsAndTheOldFigureIsTheirLargest) {
     EXPECT_EQ(largest, num(row.at("error"))) << row.at("id");
   }
   EXPECT_NE(r.out.find("bob.vx [m/s]"), std::string::npos) << r.out;
+  // A column no run compared (points.csv's are known only after the runs): one line at collect.
+  expect_one_line_error(run_cli("sweep --collect " + dir.string() + " --error-columns bob.x,bob.w"), "loopsim sweep:0: error: ",
+                        "--error-columns: no run compared a column 'bob.w' (compared: bob.x, bob.y, bob.z, bob.vx, bob.vy, bob.vz)");
   fs::remove_all(dir);
 }
 

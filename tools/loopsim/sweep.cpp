@@ -1372,6 +1372,21 @@ std::string write_sensitivity(const Plan& p, const Collected& c, const fs::path&
 // reference run did not.
 int report(const Plan& p, const fs::path& out_dir) {
   const Collected c = collect_rows(p);
+  // An --error-columns name no run compared (known only now for points, joints and bodies): bad
+  // input, before anything is written; the runs stay, to be collected again with the right name.
+  for (const std::string& col : p.error_columns) {
+    const Row* compared = nullptr;
+    bool found = false;
+    for (const Row& r : c.rows) {
+      if (!r.column_errors.empty() && !compared) compared = &r;
+      found = found || column_error(r, col);
+    }
+    if (compared && !found) {
+      std::vector<std::string> names;
+      for (const ColumnError& e : compared->column_errors) names.push_back(e.column);
+      throw BadInput("--error-columns: no run compared a column '" + col + "' (compared: " + join(names, ", ") + ")");
+    }
+  }
   fs::create_directories(out_dir);
   write_sweep_csv(p, c, out_dir / "sweep.csv");
   const std::string diagram = write_diagram(p, c, out_dir / "work_precision.png");
