@@ -1,4 +1,4 @@
-// loopsim sweep SCENE.yaml [--grid KEY=V1,V2,...]... [--jobs N] [--out DIR] [--plan-only] [--set KEY=V]...
+// loopsim sweep SCENE.yaml [--grid KEY=V1,V2,...]... [--sample N --range KEY=LO:HI...] [--jobs N] [--out DIR] [--plan-only] [--resume] [--set KEY=V]...
 // loopsim sweep --collect DIR... [--out DIR]
 //
 // Work-precision sweeps: the Cartesian product of the --grid values, each grid point one
@@ -9,7 +9,12 @@
 //
 // Beyond one machine: --plan-only writes DIR/jobs.txt (one shell command per line, for GNU
 // parallel), DIR/sweep.sbatch (a Slurm job array over those lines) and DIR/plan.json, and
-// `--collect DIR` builds the same table, diagram and front from the finished run folders.
+// `--collect DIR` builds the same table, diagram and front from the finished run folders (the
+// missing and failed runs' commands in DIR/missing.txt; --resume runs them here).
+//
+// Parameter studies: --sample N draws N design points over the --range KEY=LO:HI keys (usually
+// model_overrides.*), each run with the grid's product; sweep.csv gains the ISO 7401 figures, and
+// the sensitivity summary (a linear fit per metric) goes to sensitivity.csv and sensitivity.png.
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
