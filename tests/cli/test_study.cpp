@@ -240,17 +240,18 @@ TEST(SweepDesign, BadDesignInputIsOneLine) {
 }
 
 // --------------------------------------------------------------------------------------------
-// A tiny J-turn study: 4 Latin-hypercube runs over the rear anti-roll bar (0.4 s each)
+// A tiny J-turn study: 3 Latin-hypercube runs over the rear anti-roll bar (0.4 s each; 3 is the
+// fewest a one-input fit with a residual takes)
 
 TEST(SweepStudy, JturnMetricsAndTheirSensitivity) {
   const fs::path dir = test::fresh_dir("study_jturn");
   const std::string urdf = read(test::models("vehicle/vehicle_18.urdf"));
-  const CliRun r = run_cli("sweep " + kJturn + " --set render.enabled=false --set outputs.bodies=[] --sample 4 --seed 3 --range "
+  const CliRun r = run_cli("sweep " + kJturn + " --set render.enabled=false --set outputs.bodies=[] --sample 3 --seed 3 --range "
                            "model_overrides.antiroll_bar.rear_arb.stiffness=40000:80000 --jobs 2 --out " + dir.string());
   ASSERT_EQ(r.status, 0) << r.err << r.out;
   EXPECT_EQ(read(test::models("vehicle/vehicle_18.urdf")), urdf);
   const auto rows = read_rows(dir / "sweep.csv");
-  ASSERT_EQ(rows.size(), 4u);
+  ASSERT_EQ(rows.size(), 3u);
   const std::string key = "model_overrides.antiroll_bar.rear_arb.stiffness", metric = "yaw_rate_deg_s.steady_state";
   std::vector<double> x, y;
   for (const auto& row : rows) {
@@ -261,9 +262,9 @@ TEST(SweepStudy, JturnMetricsAndTheirSensitivity) {
   }
   // sensitivity.csv's effect is the least-squares slope of the metric over the sampled range.
   const double lo = *std::min_element(x.begin(), x.end()), hi = *std::max_element(x.begin(), x.end());
-  Eigen::MatrixXd X(4, 2);
-  Eigen::VectorXd Y(4);
-  for (int i = 0; i < 4; ++i) X(i, 0) = 1, X(i, 1) = (x[i] - lo) / (hi - lo), Y(i) = y[i];
+  Eigen::MatrixXd X(3, 2);
+  Eigen::VectorXd Y(3);
+  for (int i = 0; i < 3; ++i) X(i, 0) = 1, X(i, 1) = (x[i] - lo) / (hi - lo), Y(i) = y[i];
   const double effect = X.colPivHouseholderQr().solve(Y)(1);
   bool found = false;
   for (const auto& s : read_rows(dir / "sensitivity.csv"))
@@ -284,8 +285,8 @@ TEST(SweepStudy, JturnMetricsAndTheirSensitivity) {
   const CliRun c = run_cli("sweep --collect" + folders + " --out " + (dir / "again").string());
   ASSERT_EQ(c.status, 0) << c.err;
   const auto again = read_rows(dir / "again" / "sweep.csv");
-  ASSERT_EQ(again.size(), 4u);
-  for (size_t i = 0; i < 4; ++i) {
+  ASSERT_EQ(again.size(), 3u);
+  for (size_t i = 0; i < 3; ++i) {
     EXPECT_EQ(again[i].at("status"), "ok") << again[i].at("message");
     EXPECT_EQ(again[i].at(metric), rows[i].at(metric));
   }
