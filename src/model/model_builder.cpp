@@ -422,6 +422,12 @@ class Builder {
       out.free_length = sd.free_length;
       if (!(sd.degressivity >= 0.0)) throw InputError(sd.where, what + " needs a non-negative damping_degressivity");
       out.degressivity = sd.degressivity;
+      // Both set only through model_overrides (the reader refuses both in a file): say so rather
+      // than ignore the override.
+      if (!sd.spring_law.empty() && sd.stiffness != 0.0)
+        throw InputError(sd.where, what + " has a <force_deflection> law and a stiffness (set by an override?); give one");
+      if (!sd.damper_law.empty() && (sd.damping != 0.0 || sd.degressivity != 0.0))
+        throw InputError(sd.where, what + " has a <force_velocity> law and a damping (set by an override?); give one");
       out.spring_law = sd.spring_law;
       out.damper_law = sd.damper_law;
       m_.spring_dampers.push_back(out);
