@@ -589,6 +589,38 @@ TEST(Faults, SigintStopsARenderAfterAWholeFrame) {
   fs::remove_all(dir);
 }
 
+// `loopsim sweep` died by the default action on SIGTERM, leaving its runs going on alone. Now it
+// starts no new run, passes SIGTERM to the running ones (which stop as runs do), writes the table
+// of what finished, says how to resume, and exits 143.
+TEST(Faults, SigtermStopsASweepAndItsRunsCleanly) {
+  const fs::path dir = test::fresh_dir("sweep_term");
+  const fs::path out = dir / "out";
+  const Child c = start({"sweep", test::models("examples/pendulum.yaml"), "--out", out.string(), "--jobs", "2", "--grid",
+                         "solver.tolerance=1e-4,1e-5,1e-6,1e-7", "--set", "duration=10000", "--set", "outputs.every=0.5"},
+                        dir / "logs");
+  // Two runs under way: their summary.json says "running" (written when a run starts).
+  std::vector<fs::path> started;
+  for (int i = 0; i < 6000 && started.size() < 2; ++i) {
+    started.clear();
+    if (fs::exists(out / "runs"))
+      for (const auto& e : fs::directory_iterator(out / "runs"))
+        if (read(e.path() / "summary.json").find("\"running\"") != std::string::npos) started.push_back(e.path());
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(started.size(), 2u) << read(c.err);
+  ::kill(c.pid, SIGTERM);  // the sweep alone, as a batch system or `kill` would
+  EXPECT_EQ(wait_for(c), 143);
+  const std::string err = read(c.err);
+  EXPECT_NE(err.find(": error: interrupted by SIGTERM; the finished runs are in sweep.csv, `loopsim sweep --resume`"), std::string::npos) << err;
+  for (const fs::path& run : started)
+    EXPECT_EQ(nlohmann::json::parse(read(run / "summary.json"))["status"], "interrupted") << run;
+  EXPECT_TRUE(fs::exists(out / "sweep.csv"));
+  size_t folders = 0;
+  for (const auto& e : fs::directory_iterator(out / "runs")) folders += e.is_directory();
+  EXPECT_EQ(folders, 2u) << "no run started after the signal";
+  fs::remove_all(dir);
+}
+
 TEST(Faults, SigkillLeavesWholeRowsWholeFramesAndAnIndexOfThem) {
   // SIGKILL cannot be caught: what is on disk must already be whole. summary.json was missing
   // (expected: it is written at the end) and frames/index.csv empty.

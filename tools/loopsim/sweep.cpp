@@ -44,6 +44,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "stop_signals.hpp"
 #include "io/reference_error.hpp"
 #include "parse/scene_yaml.hpp"
 #include "parse/urdf.hpp"
@@ -712,11 +713,25 @@ std::vector<Finished> run_all(const Plan& p, const std::vector<const RunSpec*>& 
     }
     running[pid] = {i, std::chrono::steady_clock::now()};
   };
+  // SIGINT/SIGTERM (stop_signals.hpp): no new run starts; the running ones get SIGTERM once (a
+  // terminal's Ctrl-C reached them already as SIGINT; a second SIGINT would end them by the default
+  // action, a SIGTERM only confirms the stop) and end as runs do, with status "interrupted".
+  bool forwarded = false;
   while (finished < jobs.size()) {
-    while (next < jobs.size() && static_cast<int>(running.size()) < max_jobs) start(next++);
+    if (stop_signal()) {
+      if (!forwarded)
+        for (const auto& [pid, info] : running) ::kill(pid, SIGTERM);
+      forwarded = true;
+      if (running.empty()) break;
+    }
+    while (!stop_signal() && next < jobs.size() && static_cast<int>(running.size()) < max_jobs) start(next++);
     if (running.empty()) continue;
     int status = 0;
-    const pid_t pid = ::waitpid(-1, &status, 0);
+    const pid_t pid = ::waitpid(-1, &status, WNOHANG);  // polled, so that a stop is seen within 20 ms
+    if (pid == 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      continue;
+    }
     if (pid < 0) {
       if (errno == EINTR) continue;
       throw std::runtime_error(std::string("waitpid: ") + std::strerror(errno));
@@ -1647,9 +1662,15 @@ int sweep(const Options& o) {
   std::cerr << "sweep: " << queue.size() << " runs, " << jobs << " at a time, in " << (p.base / "runs").string() << "/\n";
   if (p.reference_run) std::cerr << "sweep: no reference block in the scene: " << p.reference_description << "\n";
   const auto t0 = std::chrono::steady_clock::now();
+  install_stop_handlers();
   run_all(p, queue, jobs);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const int rc = report(p, p.base);
+  if (const int signo = stop_signal()) {  // the table of what finished is written; the rest: --resume
+    std::cerr << SourceLocation{p.base.string(), 0}.prefix() << ": error: interrupted by " << stop_signal_name(signo)
+              << "; the finished runs are in sweep.csv, `loopsim sweep --resume` with the same arguments runs the rest\n";
+    return 128 + signo;
+  }
   std::cout << "  sweep wall time " << fmt(wall, 3) << " s for " << queue.size() << " processes, " << jobs << " at a time.\n";
   return rc;
 }
