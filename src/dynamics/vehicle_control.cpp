@@ -65,7 +65,9 @@ std::string driver_names(const Model& model) {
 }
 
 void apply_scene_drivers(const Model& model, const Scene& scene, const std::string& steered, std::vector<DriverProfile>& out) {
-  for (const auto& [name, d] : scene.drivers) {
+  for (const auto& entry : scene.drivers) {
+    const std::string& name = entry.first;
+    const DriverSettings& d = entry.second;
     const auto it = std::find_if(model.drivers.begin(), model.drivers.end(), [&](const Driver& x) { return x.name == name; });
     if (it == model.drivers.end())
       throw InputError(d.where, "drivers names unknown driver '" + name + "' (the model's <driver> elements: " + driver_names(model) + ")");
