@@ -10,6 +10,9 @@
 // to ignore leaks allocated inside libOSMesa (and only those).
 #if defined(LOOPSIM_SANITIZED)
 extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
+// Without the table of suppressions used that LeakSanitizer prints at exit: stderr stays the
+// program's own (one error line, which the tests count).
+extern "C" const char* __lsan_default_options() { return "print_suppressions=0"; }
 #endif
 
 namespace loopsim::render {
