@@ -6,13 +6,13 @@
 namespace loopsim {
 
 namespace {
-constexpr std::array<std::pair<std::string_view, JointType>, 11> kNames{{
+constexpr std::array<std::pair<std::string_view, JointType>, 12> kNames{{
     {"revolute", JointType::Revolute},   {"continuous", JointType::Continuous},
     {"prismatic", JointType::Prismatic}, {"fixed", JointType::Fixed},
     {"floating", JointType::Floating},   {"planar", JointType::Planar},
     {"spherical", JointType::Spherical}, {"universal", JointType::Universal},
     {"cylindrical", JointType::Cylindrical}, {"distance", JointType::Distance},
-    {"ball", JointType::Spherical},
+    {"revolute_spherical", JointType::RevoluteSpherical}, {"ball", JointType::Spherical},
 }};
 }  // namespace
 

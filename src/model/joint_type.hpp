@@ -10,7 +10,8 @@ namespace loopsim {
 
 enum class JointType {
   Revolute, Continuous, Prismatic, Fixed, Floating, Planar,   // URDF
-  Spherical, Universal, Cylindrical, Distance                 // loopsim extensions
+  Spherical, Universal, Cylindrical, Distance,                // loopsim extensions
+  RevoluteSpherical  // a massless rod: revolute (axis) on the predecessor, spherical on the successor
 };
 
 // Rows of Φ a joint of this type contributes between two bodies.
@@ -24,6 +25,7 @@ constexpr int constraint_rows(JointType t) {
     case JointType::Universal: return 4;
     case JointType::Cylindrical: return 4;
     case JointType::Distance: return 1;
+    case JointType::RevoluteSpherical: return 2;  // |d| = L and axis·d = 0
   }
   return 0;
 }

@@ -313,8 +313,8 @@ class Builder {
         throw InputError(j.where, "universal loop '" + j.name + "': <axis> and <axis2> must be perpendicular (their dot product is " + fmt(a2.dot(out.axis)) + ")");
       out.axis2 = a2;
     }
-    if (j.type == JointType::Distance && !(j.length > 0.0 && std::isfinite(j.length)))
-      throw InputError(j.where, "distance loop '" + j.name + "' needs <length value=\"...\"/> with a positive length");
+    if ((j.type == JointType::Distance || j.type == JointType::RevoluteSpherical) && !(j.length > 0.0 && std::isfinite(j.length)))
+      throw InputError(j.where, std::string(to_string(j.type)) + " loop '" + j.name + "' needs <length value=\"...\"/> with a positive length");
     if (j.limits && j.limits->lower > j.limits->upper && j.type != JointType::Continuous)
       throw InputError(j.where, "joint '" + j.name + "' has <limit> lower > upper");
     out.limits = j.limits;
@@ -335,7 +335,7 @@ class Builder {
         continue;
       }
       if ((j.type == JointType::Spherical && j.spelling == "joint") || j.type == JointType::Universal ||
-          j.type == JointType::Cylindrical || j.type == JointType::Distance)
+          j.type == JointType::Cylindrical || j.type == JointType::Distance || j.type == JointType::RevoluteSpherical)
         throw InputError(j.where, "joint '" + j.name + "' has type '" + std::string(to_string(j.type)) +
                                       "', which URDF does not have; write it as a <loop> element");
       m_.joint_of_tree_joint[k] = static_cast<int>(m_.joints.size());
@@ -601,6 +601,17 @@ class Builder {
         case JointType::Distance: {
           ConstraintTerm t = base(PrimitiveKind::Distance, "distance");
           t.length = j.length;
+          push(t, owner, static_cast<int>(ji));
+          break;
+        }
+        case JointType::RevoluteSpherical: {
+          // The rod from the revolute's point (predecessor) to the sphere's centre (successor):
+          // its length, and square to the revolute's axis.
+          ConstraintTerm d = base(PrimitiveKind::Distance, "distance");
+          d.length = j.length;
+          push(d, owner, static_cast<int>(ji));
+          ConstraintTerm t = base(PrimitiveKind::Dot2, "axis_p·d");
+          t.a_i = Rp * j.axis;
           push(t, owner, static_cast<int>(ji));
           break;
         }

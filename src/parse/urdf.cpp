@@ -663,8 +663,8 @@ class Reader {
     if (j.type == JointType::Universal && !j.axis2)
       throw InputError(at(e), "universal loop '" + j.name + "' needs an <axis2> element (its second axis)");
     if (const XMLElement* l = e->FirstChildElement("length")) j.length = number(l, "value", 0.0);
-    if (j.type == JointType::Distance && !e->FirstChildElement("length"))
-      throw InputError(at(e), "distance loop '" + j.name + "' needs a <length value=\"...\"/> element");
+    if ((j.type == JointType::Distance || j.type == JointType::RevoluteSpherical) && !e->FirstChildElement("length"))
+      throw InputError(at(e), std::string(to_string(j.type)) + " loop '" + j.name + "' needs a <length value=\"...\"/> element");
     if (const XMLElement* l = e->FirstChildElement("limit"))
       j.limits = JointLimitsSpec{number(l, "lower", 0.0), number(l, "upper", 0.0), number(l, "effort", 0.0), number(l, "velocity", 0.0)};
     if (const XMLElement* d = e->FirstChildElement("dynamics")) {

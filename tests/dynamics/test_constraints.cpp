@@ -41,6 +41,7 @@ Transform allowed_motion(JointType t, const Vec3& a1, const Vec3& a2, double L, 
     case JointType::Universal: return {Rot * Eigen::AngleAxisd(2.0 * rng.uniform(), a2).toRotationMatrix(), Vec3::Zero()};
     case JointType::Fixed: return {};
     case JointType::Distance: return {random_rotation(rng), L * random_vector(rng, 1.0).normalized()};
+    case JointType::RevoluteSpherical: return {random_rotation(rng), L * (Rot * any_perpendicular(a1).normalized())};
     case JointType::Floating: return {random_rotation(rng), random_vector(rng, 1.0)};
   }
   return {};
@@ -94,7 +95,8 @@ TwoBodies consistent_pair(JointType t, std::uint64_t seed) {
 
 const JointType kLoopTypes[] = {JointType::Revolute,  JointType::Continuous, JointType::Prismatic,
                                 JointType::Fixed,     JointType::Planar,     JointType::Spherical,
-                                JointType::Universal, JointType::Cylindrical, JointType::Distance};
+                                JointType::Universal, JointType::Cylindrical, JointType::Distance,
+                                JointType::RevoluteSpherical};
 
 TEST(Constraints, PhiVanishesAtConsistentPosesForEveryType) {
   for (JointType t : kLoopTypes)

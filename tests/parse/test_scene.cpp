@@ -389,7 +389,9 @@ TEST(Scene, DriverProfilesAreConsistentInValueRateAndAcceleration) {
     for (double t : {1.3, 1.7, 2.2, 2.9, 3.5}) {
       const DriverMotion m = p->at(t);
       EXPECT_NEAR(m.rate, (p->at(t + h).value - p->at(t - h).value) / (2 * h), 1e-7) << t;
-      if (p != &table) EXPECT_NEAR(m.accel, (p->at(t + h).rate - p->at(t - h).rate) / (2 * h), 1e-6) << t;
+      if (p != &table) {
+        EXPECT_NEAR(m.accel, (p->at(t + h).rate - p->at(t - h).rate) / (2 * h), 1e-6) << t;
+      }
     }
   EXPECT_NEAR(ramp.at(2.0).value, -0.1, 1e-15) << "half way";
   EXPECT_EQ(ramp.at(0.5).value, 0.2);

@@ -210,7 +210,11 @@ TEST(UrdfSpellings, VisualsMaterialsAndMeshScale) {
     <visual><geometry><mesh filename="meshes/tetra.stl" scale="2 2 2"/></geometry></visual>
     <collision><geometry><mesh filename="package://testpkg/meshes/tetra.stl"/></geometry></collision>
   </link>
-)"), d, UrdfOptions{{test::data("packages")}, false, true});
+)"), d, [] {
+    UrdfOptions o;
+    o.package_path = {test::data("packages")};
+    return o;
+  }());
   const auto& v = s.links[0].visuals;
   ASSERT_EQ(v.size(), 4u);
   EXPECT_EQ(v[0].geometry.kind, GeometrySpec::Kind::Box);

@@ -291,6 +291,59 @@ TEST(Simulation, RackAndPinionCouplingMovesAsOneInertia) {
   }
 }
 
+// The revolute–spherical composite (a massless rod, revolute on the predecessor, spherical on the
+// successor: 2 rows, |d| = L and a·d = 0) against the same mechanism built from parts: a rod body
+// on a revolute tree joint with a spherical loop to the bob. With the rod's mass 1e-6 of the
+// bob's, the two move alike to that order; the composite has 2 fewer coordinates' worth of DOF
+// bookkeeping (6 − 2 = 4 for the bob) and no light body in its mass matrix.
+TEST(Simulation, RevoluteSphericalCompositeIsAMasslessRod) {
+  const fs::path dir = test::fresh_dir("revsph");
+  fs::create_directories(dir);
+  const std::string bob =
+      R"(  <link name="bob"><inertial><origin xyz="0.1 -0.2 -0.3"/><mass value="2"/><inertia ixx="0.05" ixy="0" ixz="0" iyy="0.04" iyz="0" izz="0.03"/></inertial></link>
+  <joint name="bob_free" type="floating"><parent link="world"/><child link="bob"/><origin xyz="0.5 0 0"/></joint>
+)";
+  const std::string composite = test::robot("  <link name=\"world\"/>\n" + bob + R"(  <loop name="rod" type="revolute_spherical">
+    <predecessor link="world"/><successor link="bob"/><axis xyz="0 0.6 0.8"/><length value="0.5"/>
+  </loop>
+)");
+  const std::string parts = test::robot("  <link name=\"world\"/>\n" + bob + R"(  <link name="rod"><inertial><origin xyz="0.25 0 0"/><mass value="2e-6"/><inertia ixx="1e-9" ixy="0" ixz="0" iyy="1e-9" iyz="0" izz="1e-9"/></inertial></link>
+  <joint name="hinge" type="continuous"><parent link="world"/><child link="rod"/><axis xyz="0 0.6 0.8"/></joint>
+  <loop name="tip" type="spherical"><predecessor link="rod"><origin xyz="0.5 0 0"/></predecessor><successor link="bob"/></loop>
+)");
+  std::vector<std::vector<VecX>> poses;
+  for (const std::string* xml : {&composite, &parts}) {
+    const fs::path path = dir / (xml == &composite ? "composite.urdf" : "parts.urdf");
+    std::ofstream(path) << *xml;
+    const Model m = load(path.string());
+    // 6 − 2 (composite); 12 − 5 − 3 (parts: the rod's spin about its own line is the hinge's).
+    EXPECT_EQ(analyze_mobility(m).dof_rank, 4);
+    Scene s = scene_for(path.string(), 1.0);
+    s.solver.tolerance = 1e-11;
+    s.solver.projection_tolerance = 1e-12;
+    Simulation sim(m, s);
+    State st = sim.initial_state();
+    Recorder rec;
+    ASSERT_TRUE(sim.run(st, {&rec}).ok);
+    std::vector<VecX> bob_q;
+    const int b = m.links[m.find_link("bob")].body;
+    for (const VecX& q : rec.q) bob_q.push_back(q.segment<7>(7 * b));
+    poses.push_back(bob_q);
+    // The rod's end stays on its circle: |Q| = 0.5 and a·Q = 0 (Q the bob's link origin).
+    const Vec3 Q = body_pose(rec.q.back(), b) * m.links[m.find_link("bob")].X_BL.p;
+    EXPECT_NEAR(Q.norm(), 0.5, 1e-10);
+    EXPECT_NEAR(Q.dot(Vec3(0, 0.6, 0.8)), 0.0, 1e-10);
+  }
+  ASSERT_EQ(poses[0].size(), poses[1].size());
+  double worst = 0;
+  for (size_t k = 0; k < poses[0].size(); ++k) worst = std::max(worst, (poses[0][k] - poses[1][k]).cwiseAbs().maxCoeff());
+  // The rod's inertia, 1e-6 of the bob's, changes the motion by ~1e-6 of its size (0.5 m, 1 s of
+  // swinging); the integrations themselves agree to ~1e-9.
+  EXPECT_LT(worst, 1e-5) << worst;
+  EXPECT_GT(poses[0].back().head<3>().norm(), 0.0);
+  fs::remove_all(dir);
+}
+
 // One iteration of Eq. 17 from assembled four-bar poses perturbed by ε (all coordinates): the
 // violation after it against the violation before, π₁ = C·π₀^p. The paper's convergence theorem
 // gives p = 2 (Lagrange–Newton is Newton's method on ∇L = 0). Later iterations from a large

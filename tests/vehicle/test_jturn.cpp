@@ -127,7 +127,11 @@ std::unique_ptr<JTurn> jturn(std::vector<std::string> sets, bool run = true, con
   sets.push_back("render.enabled=false");
   j->scene = std::make_unique<Scene>(parse_scene_file(test::models(scene), sets));
   Diagnostics d;
-  j->model = std::make_unique<Model>(load_model(j->scene->model, UrdfOptions{{}, false, false}, d));
+  j->model = std::make_unique<Model>(load_model(j->scene->model, [] {
+    UrdfOptions o;
+    o.resolve_meshes = false;
+    return o;
+  }(), d));
   j->sim = std::make_unique<Simulation>(*j->model, *j->scene);
   j->chassis = make_chassis_ref(*j->model, *j->scene, {}, "test");
   j->state = j->sim->initial_state();
@@ -656,7 +660,9 @@ TEST(JTurn, UaRelaxedSlipAngleFollowsTheKinematicOneWithTheFirstOrderLag) {
               << ", ODE alpha' " << ap << " (lag " << lag << " rad)\n";
     // V_x of the tyre against the chassis speed: the yaw rate (≤ 5 °/s here) times the half-track
     // and the steer angle's cosine shift it by ≤ 0.5 %; 2 % of the lag.
-    if (w < 2) EXPECT_GT(std::abs(lag), 0.1 * std::abs(alpha)) << "the front lag is not small mid-ramp";
+    if (w < 2) {
+      EXPECT_GT(std::abs(lag), 0.1 * std::abs(alpha)) << "the front lag is not small mid-ramp";
+    }
     EXPECT_NEAR(state, ap, 0.02 * std::abs(lag) + 1e-7) << kWheels[w];
   }
 }
