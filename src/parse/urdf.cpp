@@ -560,6 +560,17 @@ class Reader {
     console_bridge::useOutputHandler(&capture);
     urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(second_parent_.empty() ? xml : without_second_parents(xml));
     console_bridge::restorePreviousOutputHandler();
+    // urdfdom's links own their children (shared_ptr): a joint whose child is its own parent makes
+    // a link own itself, and the model is never freed (tests/fuzz/fuzz_urdf found the leak). The
+    // links' pointers are cleared when this function ends, by return or by an InputError.
+    struct ReleaseTree {
+      const urdf::ModelInterfaceSharedPtr& model;
+      ~ReleaseTree() {
+        if (model)
+          for (auto& entry : model->links_)
+            if (entry.second) entry.second->clear();
+      }
+    } release{model};
     if (!model) {
       const std::string first = capture.errors.empty() ? "urdfdom could not read the model" : capture.errors.front();
       throw InputError(at(line_of_message(capture.errors)), first);

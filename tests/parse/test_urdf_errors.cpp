@@ -33,6 +33,11 @@ std::vector<BadCase> cases() {
       {"UnknownParentLink",
        two_links("  <joint name=\"ja\" type=\"continuous\"><parent link=\"nowhere\"/><child link=\"a\"/></joint>\n" + kJointB),
        "nowhere", "joint 'ja' names unknown parent link 'nowhere'"},
+      // urdfdom gives the link itself as its own child: the model it returns owns itself, and
+      // was never freed (fuzz_urdf; LeakSanitizer in the sanitizer build checks it at exit).
+      {"JointFromALinkToItself",
+       two_links(kJointA + "  <joint name=\"jb\" type=\"continuous\"><parent link=\"b\"/><child link=\"b\"/></joint>\n"),
+       "name=\"jb\"", "joint 'jb' connects link 'b' to itself"},
       {"UnknownChildLink",
        two_links(kJointA + "  <joint name=\"jb\" type=\"continuous\"><parent link=\"a\"/>\n<child link=\"ghost\"/></joint>\n"),
        "ghost", "joint 'jb' names unknown child link 'ghost'"},
