@@ -107,3 +107,31 @@ TEST(Check, PoseStartsAssemblyFromGivenJointValues) {
 
 }  // namespace
 }  // namespace loopsim
+
+namespace loopsim {
+namespace {
+
+// `loopsim kc`: the rig's files on the rear axle of the vehicle, and a bad option as one line.
+TEST(KcCli, WritesACsvPerEventThePlotAndTheFigures) {
+  const std::filesystem::path dir = test::fresh_dir("kc_cli");
+  const CliRun r = run_cli("kc " + test::models("vehicle/vehicle_18.urdf") + " --axle rear --events parallel,roll --points 5 --out " +
+                           dir.string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("roll_stiffness_N_m_per_rad"), std::string::npos) << r.out;
+  const std::string csv = test::read_text(dir / "kc_rear_parallel.csv");
+  EXPECT_EQ(csv.substr(0, csv.find(',')), "travel_m");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 6) << "a header and 5 points";
+  EXPECT_TRUE(std::filesystem::exists(dir / "kc_rear_roll.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "kc_rear_steer.csv")) << "not asked for";
+  EXPECT_GT(std::filesystem::file_size(dir / "kc_rear.png"), 1000u);
+  const auto j = nlohmann::json::parse(test::read_text(dir / "kc_rear.json"));
+  EXPECT_NEAR(j["figures"]["roll_centre_height_m"]["value"].get<double>(), 0.033, 0.5e-3);  // as in tests/vehicle/test_kc.cpp
+  const CliRun bad = run_cli("kc " + test::models("vehicle/vehicle_18.urdf") + " --axle middle");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_EQ(bad.err, "--axle:0: error: the axle is 'front' or 'rear', not 'middle'\n");
+  EXPECT_TRUE(bad.out.empty());
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace loopsim
