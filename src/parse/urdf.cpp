@@ -271,7 +271,8 @@ class Reader {
     return v ? std::string(v) : fallback;
   }
 
-  std::vector<double> numbers(const XMLElement* e, const char* name, const std::string& text, size_t n) const {
+  // The whitespace-separated finite numbers of an attribute; `expected` says what it must hold.
+  std::vector<double> number_list(const XMLElement* e, const char* name, const std::string& text, const std::string& expected) const {
     std::istringstream s(text);
     std::vector<double> out;
     std::string token;
@@ -279,10 +280,15 @@ class Reader {
       char* end = nullptr;
       const double v = std::strtod(token.c_str(), &end);
       if (end == token.c_str() || *end != '\0' || !std::isfinite(v))
-        throw InputError(at(e), "attribute '" + std::string(name) + "' of <" + e->Name() + "> must be " +
-                                    std::to_string(n) + " finite number" + (n > 1 ? "s" : "") + ", not '" + text + "'");
+        throw InputError(at(e), "attribute '" + std::string(name) + "' of <" + e->Name() + "> must be " + expected + ", not '" + text + "'");
       out.push_back(v);
     }
+    return out;
+  }
+
+  std::vector<double> numbers(const XMLElement* e, const char* name, const std::string& text, size_t n) const {
+    const std::vector<double> out =
+        number_list(e, name, text, std::to_string(n) + " finite number" + (n > 1 ? "s" : ""));
     if (out.size() != n)
       throw InputError(at(e), "attribute '" + std::string(name) + "' of <" + e->Name() + "> must be " + std::to_string(n) +
                                   " number" + (n > 1 ? "s" : "") + ", not '" + text + "'");
@@ -304,18 +310,7 @@ class Reader {
     const char* table = e->Attribute("table");
     const std::string what = std::string("<") + e->Name() + ">";
     if (!poly == !table) throw InputError(at(e), what + " needs exactly one of 'polynomial' (c1 c2 ...) and 'table' (" + x_name + " force ...)");
-    auto list = [&](const char* name, const char* text) {
-      std::istringstream s(text);
-      std::vector<double> v;
-      for (std::string token; s >> token;) {
-        char* end = nullptr;
-        const double d = std::strtod(token.c_str(), &end);
-        if (end == token.c_str() || *end != '\0' || !std::isfinite(d))
-          throw InputError(at(e), "attribute '" + std::string(name) + "' of " + what + " must be finite numbers, not '" + token + "'");
-        v.push_back(d);
-      }
-      return v;
-    };
+    auto list = [&](const char* name, const char* text) { return number_list(e, name, text, "finite numbers"); };
     if (poly) {
       out.kind = Curve::Kind::Polynomial;
       out.c = list("polynomial", poly);

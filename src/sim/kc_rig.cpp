@@ -39,7 +39,7 @@ struct WheelPose {
 
 class Rig {
  public:
-  Rig(const Model& model, const KcOptions& o) : model_(model), options_(o) {
+  Rig(const Model& model, const KcOptions& o) : model_(model) {
     const int cl = model.find_link(o.chassis);
     if (cl < 0 || model.links[cl].body == kGround)
       throw InputError({model.file, 0}, "the K&C rig clamps the link '" + o.chassis + "', which " +
@@ -194,7 +194,8 @@ class Rig {
     if (!r.converged) {
       std::ostringstream m;
       m << "the K&C rig point '" << what << "' did not converge in " << r.iterations << " Newton steps (residual force "
-        << r.force_residual << " N, constraint " << r.constraint_residual << ")";
+        << r.force_residual << " N, constraint " << r.constraint_residual
+        << (r.constraint_residual > 1e-6 ? "): the pads or the steering ask for a pose the suspension cannot reach (a smaller range?)" : ")");
       throw std::runtime_error(m.str());
     }
     warm_ = q;
@@ -205,7 +206,6 @@ class Rig {
   }
 
   const Model& model_;
-  const KcOptions& options_;
   Effects effects_;
   VecX q0_, warm_;
   int chassis_ = kGround;
@@ -228,10 +228,14 @@ struct Twist {
 
 }  // namespace
 
-std::vector<double> KcTable::column(const std::string& name) const {
+size_t KcTable::index(const std::string& name) const {
   const auto it = std::find(columns.begin(), columns.end(), name);
   if (it == columns.end()) throw std::out_of_range("K&C table '" + event + "' has no column '" + name + "'");
-  const size_t c = static_cast<size_t>(it - columns.begin());
+  return static_cast<size_t>(it - columns.begin());
+}
+
+std::vector<double> KcTable::column(const std::string& name) const {
+  const size_t c = index(name);
   std::vector<double> out;
   for (const auto& r : rows) out.push_back(r[c]);
   return out;
@@ -245,7 +249,13 @@ double KcReport::figure(const std::string& key) const {
 
 KcReport run_kc(const Model& model, const KcOptions& o) {
   if (o.axle != "front" && o.axle != "rear") throw InputError({"--axle", 0}, "the axle is 'front' or 'rear', not '" + o.axle + "'");
-  if (o.points < 3 || o.points % 2 == 0) throw InputError({"--points", 0}, "the points per event must be odd and ≥ 3");
+  if (o.points < 3 || o.points % 2 == 0 || o.points > 10001)
+    throw InputError({"--points", 0}, "the points per event must be odd, from 3 to 10001");
+  // Ranges are ± around the design position: positive and finite (NaN would reach the solver).
+  if (!(o.travel > 0.0 && std::isfinite(o.travel))) throw InputError({"--travel", 0}, "the wheel travel must be a positive number of metres");
+  if (!(o.roll_deg > 0.0 && o.roll_deg < 90.0)) throw InputError({"--roll", 0}, "the roll angle must be between 0 and 90 degrees");
+  if (!std::isnan(o.rack) && !(o.rack > 0.0 && std::isfinite(o.rack)))
+    throw InputError({"--rack", 0}, "the steering travel must be a positive number (m or rad)");
   for (const std::string& e : o.events)
     if (e != "parallel" && e != "roll" && e != "steer")
       throw InputError({"--events", 0}, "unknown K&C event '" + e + "' (known: parallel, roll, steer)");
@@ -280,7 +290,7 @@ KcReport run_kc(const Model& model, const KcOptions& o) {
     for (const auto& c : side_columns("right")) tab.columns.push_back(c);
     for (int k = 0; k < o.points; ++k) {
       const double x = -range + 2.0 * range * k / (o.points - 1);
-      const Rig::Point p = point_of(x);
+      const Rig::Point p = point_of(x, event + " at " + param + " = " + std::to_string(x));
       std::vector<double> row{x};
       for (double v : side_values(p, L, pl0)) row.push_back(v);
       for (double v : side_values(p, R, pr0)) row.push_back(v);
@@ -337,19 +347,24 @@ KcReport run_kc(const Model& model, const KcOptions& o) {
     const double z = 0.5 * t * std::tan(phi);
     return rig.solve(-z, z, 0.0, bars, what);
   };
-  auto roll_stiffness = [&](bool bars) {
-    const Rig::Point a = roll_point(dphi, bars, "roll +0.05°"), b = roll_point(-dphi, bars, "roll -0.05°");
-    const double Ma = 0.5 * t * (a.fz[R] - a.fz[L]), Mb = 0.5 * t * (b.fz[R] - b.fz[L]);
-    return std::make_pair((Ma - Mb) / (2 * dphi), a);
+  struct RollPair {
+    Rig::Point plus, minus;
+    double stiffness;
   };
-  const auto [k_roll, roll_plus] = roll_stiffness(true);
-  const double k_springs = roll_stiffness(false).first;
+  auto roll_stiffness = [&](bool bars) {
+    RollPair r{roll_point(dphi, bars, "roll +0.05°"), roll_point(-dphi, bars, "roll -0.05°"), 0.0};
+    const double Ma = 0.5 * t * (r.plus.fz[R] - r.plus.fz[L]), Mb = 0.5 * t * (r.minus.fz[R] - r.minus.fz[L]);
+    r.stiffness = (Ma - Mb) / (2 * dphi);
+    return r;
+  };
+  const RollPair roll = roll_stiffness(true);
+  const double k_roll = roll.stiffness, k_springs = roll_stiffness(false).stiffness;
   add("roll_stiffness_N_m_per_rad", "N·m/rad", "roll moment of the pad forces per roll angle", k_roll);
   add("roll_stiffness_springs_N_m_per_rad", "N·m/rad", "the same with the anti-roll bars removed", k_springs);
   add("roll_stiffness_bars_N_m_per_rad", "N·m/rad", "the difference: the anti-roll bars' share", k_roll - k_springs);
   {
-    const Rig::Point b = roll_point(-dphi, true, "roll -0.05°");
-    const WheelPose a_l = rig.pose(roll_plus.q, L), b_l = rig.pose(b.q, L), a_r = rig.pose(roll_plus.q, R), b_r = rig.pose(b.q, R);
+    const WheelPose a_l = rig.pose(roll.plus.q, L), b_l = rig.pose(roll.minus.q, L), a_r = rig.pose(roll.plus.q, R),
+                    b_r = rig.pose(roll.minus.q, R);
     // Roll steer: the mean road-wheel steer angle per roll angle (> 0: steering left when rolling right-down).
     add("roll_steer_rad_per_rad", "rad/rad", "mean steer angle per roll angle (right side down)",
         0.5 * ((a_l.steer - b_l.steer) + (a_r.steer - b_r.steer)) / (2 * dphi));
@@ -412,19 +427,19 @@ KcReport run_kc(const Model& model, const KcOptions& o) {
   }
   // --- events -------------------------------------------------------------------------------
   if (want_parallel)
-    rep.tables.push_back(sweep("parallel", "travel_m", o.travel, [&](double z) { return rig.solve(z, z, 0.0, true, "parallel travel"); }));
+    rep.tables.push_back(sweep("parallel", "travel_m", o.travel, [&](double z, const std::string& what) { return rig.solve(z, z, 0.0, true, what); }));
   if (want_roll) {
-    KcTable tab = sweep("roll", "roll_deg", o.roll_deg, [&](double phi) { return roll_point(phi * kPi / 180, true, "roll"); });
+    KcTable tab = sweep("roll", "roll_deg", o.roll_deg, [&](double phi, const std::string& what) { return roll_point(phi * kPi / 180, true, what); });
     tab.columns.push_back("roll_moment_N_m");
-    const size_t fl = 1 + 5, fr = 1 + 6 + 5;  // the wheel-force columns
+    const size_t fl = tab.index("left_wheel_force_N"), fr = tab.index("right_wheel_force_N");
     for (auto& row : tab.rows) row.push_back(0.5 * t * (row[fr] - row[fl]));
     rep.tables.push_back(std::move(tab));
   }
   if (want_steer) {
     const double rack = std::isfinite(o.rack) ? o.rack : 0.9 * rig.rack_limit();
-    KcTable tab = sweep("steer", "rack_m", rack, [&](double x) { return rig.solve(0, 0, x, true, "steer"); });
+    KcTable tab = sweep("steer", "rack_m", rack, [&](double x, const std::string& what) { return rig.solve(0, 0, x, true, what); });
     tab.columns.push_back("ackermann_pct");
-    const size_t sl = 1 + 3, sr = 1 + 6 + 3;  // steer-angle columns
+    const size_t sl = tab.index("left_steer_deg"), sr = tab.index("right_steer_deg");
     for (auto& row : tab.rows) {
       const double dl = row[sl] * kPi / 180, dr = row[sr] * kPi / 180;
       // Inner and outer wheel of the turn; the inner angle Ackermann asks for at this outer angle.

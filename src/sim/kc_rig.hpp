@@ -42,6 +42,7 @@ struct KcTable {
   std::string event;
   std::vector<std::string> columns;
   std::vector<std::vector<double>> rows;
+  size_t index(const std::string& name) const;  // throws std::out_of_range for a name it has not
   std::vector<double> column(const std::string& name) const;
 };
 

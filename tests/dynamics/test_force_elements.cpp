@@ -366,7 +366,7 @@ TEST(ForceElements, SpringLawInputErrorsNameTheElement) {
   EXPECT_NE(error("<force_deflection/>").find("needs exactly one of 'polynomial'"), std::string::npos);
   EXPECT_NE(error(R"(<force_deflection table="0 0 1"/>)").find("needs pairs 'extension force', at least two, not 3 numbers"), std::string::npos);
   EXPECT_NE(error(R"(<force_deflection table="0 0 0 1"/>)").find("the extension values must increase (row 2)"), std::string::npos);
-  EXPECT_NE(error(R"(<force_velocity polynomial="1 x"/>)").find("must be finite numbers, not 'x'"), std::string::npos);
+  EXPECT_NE(error(R"(<force_velocity polynomial="1 x"/>)").find("must be finite numbers, not '1 x'"), std::string::npos);
   EXPECT_NE(error(R"(<force_deflection polynomial="100"/>)", R"( stiffness="100")").find("both 'stiffness' and <force_deflection>"),
             std::string::npos);
   EXPECT_NE(error(R"(<force_velocity table="-1 -10 1 10"/>)", R"( damping="3")").find("both 'damping' and <force_velocity>"), std::string::npos);

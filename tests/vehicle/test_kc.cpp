@@ -120,6 +120,29 @@ TEST(KcRig, BadRequestsAreInputErrors) {
   o.chassis = "chassis";
   o.points = 4;
   EXPECT_THROW(run_kc(vehicle(), o), InputError);
+  // Ranges a decade off or not numbers: refused up front (NaN reached the solver and came back
+  // as "did not converge in 0 Newton steps").
+  o.points = 3;
+  for (double travel : {std::nan(""), -0.05, 0.0}) {
+    o.travel = travel;
+    EXPECT_THROW(run_kc(vehicle(), o), InputError) << travel;
+  }
+  o.travel = 0.05;
+  o.roll_deg = 90;
+  EXPECT_THROW(run_kc(vehicle(), o), InputError);
+  // Out of the suspension's reach: exit 1 (not an input error), naming the point and why.
+  o.roll_deg = 3;
+  o.travel = 0.5;
+  o.events = {"parallel"};
+  try {
+    run_kc(vehicle(), o);
+    FAIL() << "0.5 m of wheel travel converged";
+  } catch (const InputError&) {
+    FAIL() << "a reachable-looking range is not an input error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("'parallel at travel_m = -0.500000'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cannot reach"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
