@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -338,9 +339,11 @@ TEST(Simulation, RevoluteSphericalCompositeIsAMasslessRod) {
   double worst = 0;
   for (size_t k = 0; k < poses[0].size(); ++k) worst = std::max(worst, (poses[0][k] - poses[1][k]).cwiseAbs().maxCoeff());
   // The rod's inertia, 1e-6 of the bob's, changes the motion by ~1e-6 of its size (0.5 m, 1 s of
-  // swinging); the integrations themselves agree to ~1e-9.
-  EXPECT_LT(worst, 1e-5) << worst;
-  EXPECT_GT(poses[0].back().head<3>().norm(), 0.0);
+  // swinging): ≤ 1e-6; the integrations themselves agree to ~1e-9. Measured 2.3e-7.
+  std::printf("[measured] revolute_spherical against parts: max pose difference %.3g\n", worst);
+  EXPECT_LT(worst, 1e-6) << worst;
+  // It moved: the end pose is not the start pose (else the comparison says nothing).
+  EXPECT_GT((poses[0].back() - poses[0].front()).cwiseAbs().maxCoeff(), 0.1);
   fs::remove_all(dir);
 }
 
