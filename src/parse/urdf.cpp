@@ -449,9 +449,13 @@ class Reader {
     return std::find(second_parent_.begin(), second_parent_.end(), e) != second_parent_.end();
   }
 
-  // The document without the joints read as loops, for urdfdom (which would give their children
-  // a second parent by overwriting the first).
-  std::string without_second_parents(const std::string& xml) const {
+  // The document urdfdom reads: tinyxml2's own reading of it, printed again, without the joints
+  // read as loops (urdfdom would give their children a second parent by overwriting the first).
+  // urdfdom parses with tinyxml (version 1), which decodes some text differently from tinyxml2
+  // (a character reference such as &#233; becomes one Latin-1 byte, a bare '&' is read differently), so
+  // the raw file could give urdfdom names this reader never saw (tests/fuzz/fuzz_urdf found the
+  // crash). The printed form has only the five predefined entities and UTF-8, read alike by both.
+  std::string for_urdfdom(const std::string& xml) const {
     std::set<std::string> names;
     for (const XMLElement* e : second_parent_) names.insert(e->Attribute("name"));
     tinyxml2::XMLDocument doc;
@@ -553,7 +557,7 @@ class Reader {
   void read_standard(const std::string& xml, RobotSpec& spec) {
     Capture capture;
     console_bridge::useOutputHandler(&capture);
-    urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(second_parent_.empty() ? xml : without_second_parents(xml));
+    urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(for_urdfdom(xml));
     console_bridge::restorePreviousOutputHandler();
     // urdfdom's links own their children (shared_ptr): a joint whose child is its own parent makes
     // a link own itself, and the model is never freed (tests/fuzz/fuzz_urdf found the leak). The
@@ -575,6 +579,7 @@ class Reader {
     for (const auto& name : link_order_) {
       const LinkXml& lx = links_.at(name);
       const urdf::LinkConstSharedPtr link = model->getLink(name);
+      if (!link) throw InputError(at(lx.element), "link '" + name + "': urdfdom read no link of this name");
       LinkSpec ls;
       ls.name = name;
       ls.where = at(lx.element);
@@ -615,6 +620,7 @@ class Reader {
       if (is_second_parent(e)) continue;
       const std::string name = e->Attribute("name");
       const urdf::JointConstSharedPtr j = model->getJoint(name);
+      if (!j) throw InputError(at(e), "joint '" + name + "': urdfdom read no joint of this name");
       JointSpec js;
       js.name = name;
       js.where = at(e);

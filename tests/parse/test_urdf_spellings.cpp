@@ -48,6 +48,27 @@ void expect_closure(const std::string& closure, JointType type, const std::strin
   EXPECT_LT(phi.cwiseAbs().maxCoeff(), 1e-14);
 }
 
+// urdfdom reads with tinyxml (version 1), this reader with tinyxml2: a name with a non-ASCII
+// character reference or a bare '&' was decoded differently by the two (&#233; as one Latin-1
+// byte), urdfdom returned no joint of the name this reader knew, and the next line crashed
+// (fuzz_urdf). Both now see one text: the name is the one tinyxml2 decodes, in UTF-8.
+TEST(UrdfSpellings, NamesWithCharacterReferencesReadTheSameThroughBothXmlReaders) {
+  const std::vector<std::pair<std::string, std::string>> names{
+      {"j&#233;", "j\xc3\xa9"}, {"j&#xe9;x", "j\xc3\xa9x"}, {"j&x", "j&x"}, {"j&amp;x", "j&x"}, {"j&lt;x&gt;", "j<x>"}};
+  for (const auto& [written, read] : names) {
+    SCOPED_TRACE(written);
+    Diagnostics d;
+    const RobotSpec spec = parse(test::robot("  <link name=\"base\"/>\n" + test::massive_link("a&#233;") +
+                                             "  <joint name=\"" + written + "\" type=\"continuous\"><parent link=\"base\"/>"
+                                             "<child link=\"a&#233;\"/><axis xyz=\"0 0 1\"/></joint>\n"),
+                                 d);
+    ASSERT_EQ(spec.joints.size(), 1u);
+    EXPECT_EQ(spec.joints[0].name, read);
+    EXPECT_EQ(spec.joints[0].child, "a\xc3\xa9");
+    EXPECT_EQ(build_model(spec, d).nb(), 1);
+  }
+}
+
 TEST(UrdfSpellings, CanonicalLoop) {
   expect_closure(R"(<loop name="close" type="revolute">
     <predecessor link="coupler"><origin xyz="3 3 0" rpy="0 0 0"/></predecessor>
