@@ -60,7 +60,7 @@ GenericRank generic_rank(const Model& model, const VecX& q, const MobilityOption
   for (int k = 0; k < options.samples && model.ncn() > 0; ++k) {
     VecX qk = q;
     perturb.apply(qk, model.nb(), options.perturbation * L, options.perturbation);
-    if (!assemble_positions(model, qk).converged) continue;
+    if (!assemble_positions(model, qk, options.assembly).converged) continue;
     std::vector<int> redundant;
     const int r = constraint_rank(model, qk, options.rank_tolerance, &redundant);
     if (r > g.rank) {
@@ -84,7 +84,7 @@ MobilityReport analyze_mobility(const Model& model, const MobilityOptions& optio
     evaluate_constraints(model, q, ws, phi, nullptr);
     rep.zero_pose_residual = phi.size() ? phi.cwiseAbs().maxCoeff() : 0.0;
   }
-  rep.assembly = assemble_positions(model, q);
+  rep.assembly = assemble_positions(model, q, options.assembly);
   if (!rep.assembly.converged) {
     const int row = rep.assembly.worst_row;
     const int owner = model.row_owner_joint[row];
@@ -94,7 +94,7 @@ MobilityReport analyze_mobility(const Model& model, const MobilityOptions& optio
                                 " stays violated by " + fmt(rep.assembly.residual) + " after " +
                                 std::to_string(rep.assembly.iterations) + " damped Newton steps");
   }
-  rep.closed_at_zero = rep.zero_pose_residual <= AssemblyOptions{}.tolerance;
+  rep.closed_at_zero = rep.zero_pose_residual <= options.assembly.tolerance;
   rep.q_zero = q;
   const GenericRank g = generic_rank(model, q, options);
   rep.rank_at_zero = g.rank_at_q;

@@ -30,6 +30,7 @@ struct MobilityOptions {
   double perturbation = 0.1;    // rad, and ×L metres, per coordinate
   double rank_tolerance = 1e-8; // a row is redundant when its squared distance from the span of
                                 // the rows before it is ≤ tol (rows of unit norm): distance 1e-4
+  AssemblyOptions assembly;     // of the zero pose and of the samples
 };
 
 struct MobilityReport {

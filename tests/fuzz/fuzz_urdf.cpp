@@ -19,7 +19,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const loopsim::Model model = loopsim::build_model(spec, d);
     // Small models only: the analysis is linear in size, but a 1 kB input can describe a model
     // whose assembly a fuzzer should not spend its time on.
-    if (model.nb() <= 64) (void)loopsim::analyze_mobility(model);
+    // An assembly that cannot close runs its full budget (500 damped steps, 8 restarts: 1.3 s
+    // under the sanitizers, most of this target's time); 60 steps and 1 restart reach the same
+    // code, restart included, in a tenth of it.
+    loopsim::MobilityOptions options;
+    options.assembly.max_iterations = 60;
+    options.assembly.max_restarts = 1;
+    if (model.nb() <= 64) (void)loopsim::analyze_mobility(model, options);
   } catch (const loopsim::InputError&) {
   }
   return 0;
