@@ -172,11 +172,16 @@ C_FRONT = 4352.486957  # N s/m [S] (4 352.5)
 D_FRONT = 1.3  # s/m degressivity [S]
 PRELOAD_FRONT = 3587.0  # N compression at design length [D]
 STOP_TRAVEL = 0.05  # m, stops at design length +- 0.05 [S]
-K_REAR = 33840.0  # N/m [D]
-PRELOAD_REAR = 5908.0  # N [D]
-C_REAR = 9350.0  # N s/m [D]
+# Rear spring, damper and bar: the data derives k = 33 840 N/m, preload 5 908 N, c = 9 350 N s/m and
+# k_eq = 57 690 N/m from the targets below and motion ratios 0.5954 / 0.6637 / 0.6206, which are those
+# of a radius link that does not spin about its own line; the sourced universal joint at TL_C makes
+# it spin, and the ratios are 0.6120 / 0.6738 / 0.6383 (rear_motion_ratios below). The same targets
+# are met with the ratios of the mechanism modelled.
+REAR_WHEEL_RATE = 11995.0  # N/m, E90 rear wheel rate k MR^2 [S] (37 130 x 0.5684^2)
+REAR_CORNER_LOAD = 3518.0  # N, sprung rear corner load the spring preload carries at design [D] (3.3)
+REAR_WHEEL_DAMPING = 4118.0  # N s/m, E90 rear wheel damping [S] (5 810.4 x 0.8419^2)
+REAR_ARB_ROLL_STIFFNESS = 49900.0  # N m/rad, E90 rear bar [S] (k_t = 4 030 N m/rad, W = 0.30, ratio 0.705)
 ARB_FRONT = 82370.0  # N/m equivalent [D] from k_t = 8 970 N m/rad, W = 0.33 m [S]
-ARB_REAR = 57690.0  # N/m equivalent [D]
 
 # §8 tyres
 TIRE = {
@@ -248,6 +253,75 @@ def orthogonalize(a, b):
 # --------------------------------------------------------------------------------------------
 # Derived quantities
 # --------------------------------------------------------------------------------------------
+
+def solve_linear(A, b):
+    """x with A x = b (Gaussian elimination, partial pivoting)."""
+    n = len(A)
+    M = [list(A[i]) + [b[i]] for i in range(n)]
+    for c in range(n):
+        p = max(range(c, n), key=lambda r: abs(M[r][c]))
+        M[c], M[p] = M[p], M[c]
+        for r in range(n):
+            if r != c:
+                f = M[r][c] / M[c][c]
+                M[r] = [M[r][k] - f * M[c][k] for k in range(n + 1)]
+    return [M[i][n] / M[i][i] for i in range(n)]
+
+
+def rear_motion_ratios(spin=True):
+    """First-order kinematics of the left rear multilink at design (velocity analysis, §4.2 points).
+
+    The carrier's twist (v at the origin, w) and the upper arm's rate about UA_F-UA_B satisfy: UA_U
+    moves with the arm, the lateral, toe and radius links keep their lengths, and the wheel centre
+    rises at 1 m/s. The radius link then turns about TL_C with the velocity of TL_U; with spin=True
+    its angular velocity lies in the span of its universal joint's two axes, with spin=False it is
+    the one perpendicular to the link line (a link free to turn about TL_C whose rotation about its
+    own line is left out: the data's derivation). Returns the spring and damper shortening and the
+    vertical motion of SPRING_L per wheel travel."""
+    def rows(p):  # velocity of carrier point p = v + w x p: coefficients of (v, w) per component
+        out = []
+        for i in range(3):
+            e = [0.0, 0.0, 0.0]
+            e[i] = 1.0
+            out.append(e + list(cross(p, e)))
+        return out
+    A, b = [], []
+    arm = unit(sub(R["UA_B"], R["UA_F"]))
+    g = cross(arm, sub(R["UA_U"], R["UA_F"]))
+    for i, r in enumerate(rows(R["UA_U"])):
+        A.append(r + [-g[i]])
+        b.append(0.0)
+    for c, u in (("LAT_C", "LAT_U"), ("TIEROD_C", "TIEROD_U"), ("TL_C", "TL_U")):
+        d = sub(R[u], R[c])
+        rr = rows(R[u])
+        A.append([sum(d[i] * rr[i][k] for i in range(3)) for k in range(6)] + [0.0])
+        b.append(0.0)
+    A.append(rows(R["SPINDLE"])[2] + [0.0])
+    b.append(1.0)
+    x = solve_linear(A, b)
+    r_u = sub(R["TL_U"], R["TL_C"])
+    v_u = add(x[0:3], cross(x[3:6], R["TL_U"]))
+    if spin:
+        c1, c2 = cross(unit(TL_AXIS_CHASSIS), r_u), cross(TL_AXIS_LINK, r_u)
+        ab = solve_linear([[dot(c1, c1), dot(c1, c2)], [dot(c2, c1), dot(c2, c2)]], [dot(c1, v_u), dot(c2, v_u)])
+        w = add(mul(unit(TL_AXIS_CHASSIS), ab[0]), mul(TL_AXIS_LINK, ab[1]))
+    else:
+        w = mul(cross(r_u, v_u), 1.0 / dot(r_u, r_u))
+    assert norm(sub(cross(w, r_u), v_u)) < 1e-12
+    def shortening(c, l):
+        return dot(unit(sub(R[c], R[l])), cross(w, sub(R[l], R["TL_C"])))
+    return (shortening("SPRING_C", "SPRING_L"), shortening("SHOCK_C", "SHOCK_L"),
+            cross(w, sub(R["SPRING_L"], R["TL_C"]))[2])
+
+
+# The data's ratios are the no-spin ones (to the 4 digits it gives): the cause of the difference.
+assert all(abs(a - b) < 0.5e-4 for a, b in zip(rear_motion_ratios(spin=False), (0.5954, 0.6637, 0.6206)))
+MR_RSPRING, MR_RSHOCK, MR_RBAR = rear_motion_ratios()
+REAR_TRACK = 2 * R["SPINDLE"][1]
+K_REAR = REAR_WHEEL_RATE / MR_RSPRING**2  # N/m [D]
+PRELOAD_REAR = REAR_CORNER_LOAD / MR_RSPRING  # N [D]
+C_REAR = REAR_WHEEL_DAMPING / MR_RSHOCK**2  # N s/m [D]
+ARB_REAR = REAR_ARB_ROLL_STIFFNESS / (MR_RBAR * REAR_TRACK)**2  # N/m equivalent [D]
 
 L_STRUT = norm(sub(F["STRUT_C"], F["STRUT_U"]))  # front strut/spring/damper design length
 L0_STRUT = L_STRUT + PRELOAD_FRONT / K_FRONT
@@ -603,15 +677,17 @@ def build_urdf(variant):
         loops.append(loop(pre + "_radius_outer", "spherical", rad, car, P["TL_U"]))
         cnt.add("spherical")
 
-        forces.append("  <!-- %s spring SPRING_C (chassis) - SPRING_L (radius link): design length %.6f m, preload 5908 N [D]\n"
-                      "       -> free length %.6f + %.6f = %.6f m; k = 33 840 N/m [D] -->"
-                      % (pre, L_RSPRING, L_RSPRING, PRELOAD_REAR / K_REAR, L0_RSPRING))
+        forces.append("  <!-- %s spring SPRING_C (chassis) - SPRING_L (radius link), motion ratio %.4f (universal at TL_C) [D]:\n"
+                      "       k = 11 995 N/m wheel rate / MR^2 = %.1f N/m, preload 3 518 N corner load / MR = %.1f N at the design\n"
+                      "       length %.6f m -> free length %.6f + %.6f = %.6f m [D] -->"
+                      % (pre, MR_RSPRING, K_REAR, PRELOAD_REAR, L_RSPRING, L_RSPRING, PRELOAD_REAR / K_REAR, L0_RSPRING))
         forces.append('  <spring_damper name="%s_spring" stiffness="%s" damping="0" free_length="%s">\n'
                       '    <predecessor link="chassis"><origin xyz="%s"/></predecessor>\n'
                       '    <successor link="%s"><origin xyz="%s"/></successor>\n'
                       '  </spring_damper>' % (pre, fmt(K_REAR), fmt(L0_RSPRING), v3(P["SPRING_C"]), rad, v3(P["SPRING_L"])))
-        forces.append("  <!-- %s damper SHOCK_C - SHOCK_L (radius link): linear c = 9 350 N s/m [D]; design length %.6f m\n"
-                      "       (stiffness 0, so free_length is only recorded) -->" % (pre, L_RSHOCK))
+        forces.append("  <!-- %s damper SHOCK_C - SHOCK_L (radius link), motion ratio %.4f: linear c = 4 118 N s/m wheel damping\n"
+                      "       / MR^2 = %.1f N s/m [D]; design length %.6f m (stiffness 0, so free_length is only recorded) -->"
+                      % (pre, MR_RSHOCK, C_REAR, L_RSHOCK))
         forces.append('  <spring_damper name="%s_damper" stiffness="0" damping="%s" free_length="%s">\n'
                       '    <predecessor link="chassis"><origin xyz="%s"/></predecessor>\n'
                       '    <successor link="%s"><origin xyz="%s"/></successor>\n'
@@ -621,7 +697,8 @@ def build_urdf(variant):
     # --- anti-roll bars
     forces.append("  <!-- Anti-roll bars as vertical force pairs F = k_eq (dz_L - dz_R) along the chassis z, reaction on the\n"
                   "       chassis. Front: k_t = 8 970 N m/rad, W = 0.33 m [S] -> k_eq = k_t / W^2 = 82 370 N/m [D], at the\n"
-                  "       ARB droplink points on the LCAs [D]. Rear: 57 690 N/m at SPRING_L on the radius links [D]. -->")
+                  "       ARB droplink points on the LCAs [D]. Rear: 49 900 N m/rad [S] / (MR %.4f x track %.4f m)^2 = %.0f N/m at\n"
+                  "       SPRING_L on the radius links [D]. -->" % (MR_RBAR, REAR_TRACK, ARB_REAR))
     forces.append('  <antiroll_bar name="front_arb" stiffness="%s">\n'
                   '    <frame link="chassis"/>\n'
                   '    <left link="fl_lca"><origin xyz="%s"/></left>\n'

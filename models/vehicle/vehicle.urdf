@@ -427,39 +427,42 @@
     <predecessor link="chassis"><origin xyz="-0.08382 -0.54102 0.46863"/></predecessor>
     <successor link="fr_knuckle"><origin xyz="-0.00508 -0.61976 -0.00127"/></successor>
   </bump_stop>
-  <!-- rl spring SPRING_C (chassis) - SPRING_L (radius link): design length 0.283302 m, preload 5908 N [D]
-       -> free length 0.283302 + 0.174586 = 0.457888 m; k = 33 840 N/m [D] -->
-  <spring_damper name="rl_spring" stiffness="33840" damping="0" free_length="0.457888247463309">
+  <!-- rl spring SPRING_C (chassis) - SPRING_L (radius link), motion ratio 0.6120 (universal at TL_C) [D]:
+       k = 11 995 N/m wheel rate / MR^2 = 32027.9 N/m, preload 3 518 N corner load / MR = 5748.6 N at the design
+       length 0.283302 m -> free length 0.283302 + 0.179486 = 0.462788 m [D] -->
+  <spring_damper name="rl_spring" stiffness="32027.9145498386" damping="0" free_length="0.462788289406264">
     <predecessor link="chassis"><origin xyz="-2.5762 0.4403 0.11"/></predecessor>
     <successor link="rl_radius"><origin xyz="-2.5762 0.3683 -0.164"/></successor>
   </spring_damper>
-  <!-- rl damper SHOCK_C - SHOCK_L (radius link): linear c = 9 350 N s/m [D]; design length 0.478863 m
-       (stiffness 0, so free_length is only recorded) -->
-  <spring_damper name="rl_damper" stiffness="0" damping="9350" free_length="0.478863237260911">
+  <!-- rl damper SHOCK_C - SHOCK_L (radius link), motion ratio 0.6738: linear c = 4 118 N s/m wheel damping
+       / MR^2 = 9069.5 N s/m [D]; design length 0.478863 m (stiffness 0, so free_length is only recorded) -->
+  <spring_damper name="rl_damper" stiffness="0" damping="9069.52616852583" free_length="0.478863237260911">
     <predecessor link="chassis"><origin xyz="-2.5862 0.4273 0.315"/></predecessor>
     <successor link="rl_radius"><origin xyz="-2.5762 0.4683 -0.162"/></successor>
   </spring_damper>
-  <!-- rr spring SPRING_C (chassis) - SPRING_L (radius link): design length 0.283302 m, preload 5908 N [D]
-       -> free length 0.283302 + 0.174586 = 0.457888 m; k = 33 840 N/m [D] -->
-  <spring_damper name="rr_spring" stiffness="33840" damping="0" free_length="0.457888247463309">
+  <!-- rr spring SPRING_C (chassis) - SPRING_L (radius link), motion ratio 0.6120 (universal at TL_C) [D]:
+       k = 11 995 N/m wheel rate / MR^2 = 32027.9 N/m, preload 3 518 N corner load / MR = 5748.6 N at the design
+       length 0.283302 m -> free length 0.283302 + 0.179486 = 0.462788 m [D] -->
+  <spring_damper name="rr_spring" stiffness="32027.9145498386" damping="0" free_length="0.462788289406264">
     <predecessor link="chassis"><origin xyz="-2.5762 -0.4403 0.11"/></predecessor>
     <successor link="rr_radius"><origin xyz="-2.5762 -0.3683 -0.164"/></successor>
   </spring_damper>
-  <!-- rr damper SHOCK_C - SHOCK_L (radius link): linear c = 9 350 N s/m [D]; design length 0.478863 m
-       (stiffness 0, so free_length is only recorded) -->
-  <spring_damper name="rr_damper" stiffness="0" damping="9350" free_length="0.478863237260911">
+  <!-- rr damper SHOCK_C - SHOCK_L (radius link), motion ratio 0.6738: linear c = 4 118 N s/m wheel damping
+       / MR^2 = 9069.5 N s/m [D]; design length 0.478863 m (stiffness 0, so free_length is only recorded) -->
+  <spring_damper name="rr_damper" stiffness="0" damping="9069.52616852583" free_length="0.478863237260911">
     <predecessor link="chassis"><origin xyz="-2.5862 -0.4273 0.315"/></predecessor>
     <successor link="rr_radius"><origin xyz="-2.5762 -0.4683 -0.162"/></successor>
   </spring_damper>
   <!-- Anti-roll bars as vertical force pairs F = k_eq (dz_L - dz_R) along the chassis z, reaction on the
        chassis. Front: k_t = 8 970 N m/rad, W = 0.33 m [S] -> k_eq = k_t / W^2 = 82 370 N/m [D], at the
-       ARB droplink points on the LCAs [D]. Rear: 57 690 N/m at SPRING_L on the radius links [D]. -->
+       ARB droplink points on the LCAs [D]. Rear: 49 900 N m/rad [S] / (MR 0.6383 x track 1.4986 m)^2 = 54528 N/m at
+       SPRING_L on the radius links [D]. -->
   <antiroll_bar name="front_arb" stiffness="82370">
     <frame link="chassis"/>
     <left link="fl_lca"><origin xyz="0.13 0.5 -0.0704"/></left>
     <right link="fr_lca"><origin xyz="0.13 -0.5 -0.0704"/></right>
   </antiroll_bar>
-  <antiroll_bar name="rear_arb" stiffness="57690">
+  <antiroll_bar name="rear_arb" stiffness="54527.62711917">
     <frame link="chassis"/>
     <left link="rl_radius"><origin xyz="-2.5762 0.3683 -0.164"/></left>
     <right link="rr_radius"><origin xyz="-2.5762 -0.3683 -0.164"/></right>

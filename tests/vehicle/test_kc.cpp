@@ -68,6 +68,32 @@ TEST(KcRig, RearKinematicsMatchTheData) {
   EXPECT_NEAR(r.figure("bump_steer_deg_per_m"), 2.3, 0.05);      // §4.2 −2.3 °/m toe-out = toe-in in jounce
   EXPECT_NEAR(r.figure("roll_steer_rad_per_rad"), 0.03, 0.005);  // §4.2 +0.03 rad/rad (one digit)
   EXPECT_TRUE(std::isnan(r.figure("left.caster_deg"))) << "no driver steers the rear axle";
+  // §4.2's ratios 0.5954 / 0.6637 / 0.6206 are those of a radius link that does not turn about its
+  // own line; its universal joint at TL_C makes it turn. models/vehicle/generate.py derives them
+  // for the mechanism modelled by a first-order velocity analysis of the hardpoints (a linear
+  // solve, independent of the rig's Newton solves and differences): 0.6120 / 0.6738 / 0.6383, and
+  // reproduces the data's values with the turn left out. Half a unit of the 4th digit.
+  for (const char* side : {"rl", "rr"}) {
+    SCOPED_TRACE(side);
+    const std::string s = side;
+    EXPECT_NEAR(r.figure("motion_ratio." + s + "_spring"), 0.6120, 0.5e-4);
+    EXPECT_NEAR(r.figure("motion_ratio." + s + "_damper"), 0.6738, 0.5e-4);
+  }
+  EXPECT_NEAR(r.figure("motion_ratio.rear_arb"), 0.6383, 0.5e-4);
+}
+
+double stiffness_of_bar(const std::string& name) {
+  for (const AntiRollBar& b : vehicle().antiroll_bars)
+    if (b.name == name) return b.stiffness;
+  ADD_FAILURE() << "no bar " << name;
+  return NAN;
+}
+
+double stiffness_of_spring(const std::string& name) {
+  for (const SpringDamper& s : vehicle().spring_dampers)
+    if (s.name == name) return s.stiffness;
+  ADD_FAILURE() << "no spring " << name;
+  return NAN;
 }
 
 // The pads' forces are multipliers of the equilibrium; the bar's law is F = k (Δ_L − Δ_R) with
@@ -80,25 +106,31 @@ TEST(KcRig, RollStiffnessIsTheWheelRateAndTheBarLaw) {
     SCOPED_TRACE(rep->axle);
     const double t = rep->track;
     const std::string bar = rep->axle == "front" ? "front_arb" : "rear_arb";
-    const double k_bar = rep->axle == "front" ? 82370 : 57690;  // the model file's stiffness
+    const double k_bar = stiffness_of_bar(bar);
     const double mr = rep->figure("motion_ratio." + bar);
     EXPECT_NEAR(rep->figure("roll_stiffness_bars_N_m_per_rad") / (k_bar * mr * mr * t * t), 1.0, 1e-4);
     EXPECT_NEAR(rep->figure("roll_stiffness_springs_N_m_per_rad") / (rep->figure("wheel_rate_N_per_m") * t * t / 2), 1.0, 1e-4);
   }
 }
 
-// §6 derives the front bar's roll stiffness as k_eq·0.473²·t² = 41.5 kN·m/rad: the model's bar
-// gives it. The springs' share differs from §6 by the preload: the wheel rate is k·MR² + F·dMR/dz,
-// and §6 keeps only k·MR² (29 266 N/m front, 11 995 rear). The preload term is measured here:
-// it is what makes the model's front stiffer and its rear softer than the data.
-TEST(KcRig, FrontBarMatchesTheDataAndThePreloadTermIsWhatSeparatesTheSprings) {
+// §6 gives the bars' roll stiffness as 41.5 kN·m/rad front (k_eq·0.473²·t²) and 49.9 rear (the
+// E90 bar): the model's bars give them. The springs' preload carries the sprung corner loads of
+// §3 (3 556 N front through the strut's 0.9915, 3 518 N rear). The springs' roll share differs from
+// §6 by the preload: the wheel rate is k·MR² + F·dMR/dz, and §6 keeps only k·MR² (29 266 N/m
+// front, 11 995 rear). The preload term is measured here: it is what makes the model's front
+// stiffer and its rear softer than the data.
+TEST(KcRig, BarsAndCornerLoadsMatchTheDataAndThePreloadTermIsWhatSeparatesTheSprings) {
   EXPECT_NEAR(front().figure("roll_stiffness_bars_N_m_per_rad"), 41.5e3, 0.05e3);
+  EXPECT_NEAR(rear().figure("roll_stiffness_bars_N_m_per_rad"), 49.9e3, 0.05e3);
+  EXPECT_NEAR(front().figure("sprung_corner_load_N"), 3556, 1.0);  // 3 556 N and the 3 587 N preload: each to ±0.5 N
+  EXPECT_NEAR(rear().figure("sprung_corner_load_N"), 3518, 0.5);
   const double k_mr2_front = 29770 * 0.99147 * 0.99147;
   const double preload_term_front = front().figure("wheel_rate_N_per_m") - k_mr2_front;
   EXPECT_GT(preload_term_front, 0.05 * k_mr2_front) << "front: the strut's motion ratio grows in jounce";
   const double mr_rear = rear().figure("motion_ratio.rl_spring");
-  const double preload_term_rear = rear().figure("wheel_rate_N_per_m") - 33840 * mr_rear * mr_rear;
-  EXPECT_LT(preload_term_rear, -0.05 * 33840 * mr_rear * mr_rear) << "rear: the spring's motion ratio falls in jounce";
+  const double k_mr2_rear = stiffness_of_spring("rl_spring") * mr_rear * mr_rear;
+  EXPECT_NEAR(k_mr2_rear, 11995, 0.5);
+  EXPECT_LT(rear().figure("wheel_rate_N_per_m") - k_mr2_rear, -0.05 * k_mr2_rear) << "rear: the spring's motion ratio falls in jounce";
 }
 
 TEST(KcRig, SymmetricAndSteeredOnlyWhereADriverSteers) {
