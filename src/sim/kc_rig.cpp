@@ -119,15 +119,17 @@ class Rig {
     std::vector<double> fz;  // pad force on each wheel, N, upward
   };
 
-  // The pads at design + dz (per wheel of the axle: left, right), the steering driver at `rack`.
-  Point solve(double dz_left, double dz_right, double rack, bool with_bars, const std::string& what) {
+  // The pads at design + dz (per wheel of the axle: left, right), the steering driver at `rack`;
+  // with `elastic` false none of the suspension's elements act, only `applied` (when given).
+  Point solve(double dz_left, double dz_right, double rack, bool with_bars, const std::string& what, bool elastic = true,
+              const KcLoad& applied = {}) {
     if (steer_driver_ >= 0) drivers_[steer_driver_].value = rack;
     std::vector<double> dz(wheels_.size(), 0.0);
     dz[left_] = dz_left;
     dz[right_] = dz_right;
-    Effects e = effects_;
+    Effects e = elastic ? effects_ : Effects{};
     e.antiroll = e.antiroll && with_bars;
-    Point p = solve_point(dz, what, &e);
+    Point p = solve_point(dz, what, &e, applied);
     if (steer_driver_ >= 0) drivers_[steer_driver_].value = 0.0;
     return p;
   }
@@ -170,7 +172,7 @@ class Rig {
             target};
   }
 
-  Point solve_point(const std::vector<double>& dz, const std::string& what, const Effects* e = nullptr) {
+  Point solve_point(const std::vector<double>& dz, const std::string& what, const Effects* e = nullptr, const KcLoad& applied = {}) {
     std::vector<HeldScalar> held;
     // The clamp: the chassis frame's origin (x, y, z), the tip of its x axis (y, z), of its y axis (z).
     const Transform X_BC = body_pose(q0_, chassis_).inverse() * X_WC_;
@@ -188,6 +190,7 @@ class Rig {
     eo.constraint_tolerance = 1e-12;
     eo.active_rows = active_;
     eo.drivers = drivers_;
+    eo.applied = applied;
     VecX q = warm_.size() ? warm_ : q0_;
     const Effects none;
     const EquilibriumResult r = solve_equilibrium(model_, e ? *e : none, q, held, eo);
@@ -245,6 +248,23 @@ double KcReport::figure(const std::string& key) const {
   for (const KcFigure& f : figures)
     if (f.key == key) return f.value;
   return kNaN;
+}
+
+KcHeld kc_hold(const Model& model, const KcOptions& o, double dz_left, double dz_right, double rack, const std::vector<KcLoad>& applied) {
+  if (o.axle != "front" && o.axle != "rear") throw InputError({"--axle", 0}, "the axle is 'front' or 'rear', not '" + o.axle + "'");
+  Rig rig(model, o);
+  KcHeld out;
+  const int L = rig.left(), R = rig.right();
+  out.left_tire = rig.wheel(L).tire;
+  out.right_tire = rig.wheel(R).tire;
+  const Rig::Point p = rig.solve(dz_left, dz_right, rack, true, "held point");
+  out.q = p.q;
+  out.elastic = {p.fz[L], p.fz[R]};
+  for (size_t k = 0; k < applied.size(); ++k) {
+    const Rig::Point pk = rig.solve(dz_left, dz_right, rack, true, "held point, load " + std::to_string(k + 1), false, applied[k]);
+    out.applied.push_back({pk.fz[L], pk.fz[R]});
+  }
+  return out;
 }
 
 KcReport run_kc(const Model& model, const KcOptions& o) {

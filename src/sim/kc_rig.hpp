@@ -19,6 +19,8 @@
 // steer angle > 0 turning left; travel > 0 jounce (wheel up towards the body).
 #pragma once
 
+#include <array>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -59,6 +61,23 @@ struct KcReport {
   std::vector<KcFigure> figures;
   double figure(const std::string& key) const;  // NaN when absent
 };
+
+// The rig held at one point of its axle: the pads at design + (dz_left, dz_right) (the other
+// axle's at design), the steering driver (where one steers the axle) at `rack`, the chassis
+// clamped at its design pose. The pads then hold a pose with no freedom left, so the forces they
+// need add over loads: `elastic` are those of the springs, bump stops and bars there, and each
+// entry of `applied` those of one more load, a function adding its generalized forces at the pose
+// (6·nb: force in the world frame, moment about the body origin in body axes; the world is the
+// chassis's design frame), each from its own solve at the same pose.
+struct KcHeld {
+  VecX q;                                   // the held pose
+  int left_tire = -1, right_tire = -1;      // Model::tires of the axle
+  std::array<double, 2> elastic{};          // pad forces (N, upward on the wheel), left and right
+  std::vector<std::array<double, 2>> applied;
+};
+using KcLoad = std::function<void(const VecX& q, VecX& Q)>;
+KcHeld kc_hold(const Model& model, const KcOptions& options, double dz_left, double dz_right, double rack,
+               const std::vector<KcLoad>& applied = {});
 
 // Throws InputError (at the model file) when the model lacks what a rig needs: the chassis link,
 // a left and a right tyre on the axle; std::runtime_error when a rig point does not converge

@@ -48,6 +48,7 @@ struct System {
   VecX force_balance(const VecX& q, const VecX& lambda, const VecX& mu, VecX* c = nullptr, MatX* A = nullptr) {
     evaluate_constraints(model, q, ws, phi, &J);
     generalized_forces(model, effects, 0.0, q, v0, z0, Q);
+    if (options.applied) options.applied(q, Q);
     VecX g = Q;
     const MatX Jd = MatX(J);
     for (int k = 0; k < m(); ++k) g -= lambda(k) * Jd.row(rows[k]).transpose();

@@ -33,6 +33,9 @@ struct EquilibriumOptions {
   int max_iterations = 50;
   std::vector<char> active_rows;      // Φ rows enforced (empty: all); redundant rows switched off
   std::vector<DriverMotion> drivers;  // the drivers' motion (positions) during the solve
+  // Generalized forces added to the effects' at q (6·nb, the bodies' convention: force in the
+  // world frame, moment about the body origin in the body frame), e.g. a rig's applied loads.
+  std::function<void(const VecX& q, VecX& Q)> applied;
 };
 
 struct EquilibriumResult {

@@ -15,6 +15,7 @@
 #include <memory>
 #include <sstream>
 
+#include "dynamics/body_points.hpp"
 #include "dynamics/constraints.hpp"
 #include "dynamics/effects.hpp"
 #include "dynamics/kinematics.hpp"
@@ -23,6 +24,7 @@
 #include "model/state.hpp"
 #include "parse/scene_yaml.hpp"
 #include "parse/urdf.hpp"
+#include "sim/kc_rig.hpp"
 #include "sim/simulation.hpp"
 #include "sim/vehicle_channels.hpp"
 #include "solver/assembly.hpp"
@@ -768,6 +770,112 @@ TEST(JTurn, BrakeTorqueDeceleratesTheCarThroughTheWheelInertia) {
   // The loaded radii are taken at the end; over [0.8, 1.2] s they and the slip change by little:
   // 1 % (the wheel-inertia term is 5 %, so the test tells it apart).
   EXPECT_NEAR(a, expected, 0.01 * std::abs(expected));
+}
+
+// The J-turn's steady state against the K&C rig (sim/kc_rig.hpp), axle by axle. The rig clamps the
+// chassis, sets its pads to the J-turn's wheel travels and its rack to the J-turn's, and finds the
+// pose by its own static solve; the J-turn's loads on every other body — the tyres' forces and
+// moments, gravity with the inertial forces −m a, −J ω̇ − ω × Jω of its accelerations (from the
+// dynamics at the final state), the dampers — are applied at that pose, rotated by the chassis's
+// rotation. Then (1) the rig's pose is the J-turn's, (2) the pads carry nothing: the J-turn's
+// suspension is in the balance the rig computes, and (3) the pad forces of each load give the
+// roll-moment budget of the load transfer: elastic (springs, bars, stops: what the rig's roll
+// stiffness carries), geometric (the lateral and longitudinal tyre forces through the linkage:
+// jacking), and the unsprung bodies' weight and inertia; (4) the rig's roll stiffness figure turns
+// the elastic moment into the J-turn's suspension roll.
+TEST(JTurn, SteadyStateIsTheKcRigsEquilibriumAxleByAxle) {
+  auto j = jturn({"duration=3.0", steer_table(45)});
+  ASSERT_TRUE(j->result.ok);
+  const Model& m = *j->model;
+  const Effects& E = j->sim->effects();
+  const double t = j->state.t;
+  const VecX &q = j->state.q, &v = j->state.v, &z = j->state.z;
+  VecX vdot, lambda;
+  j->sim->dynamics().accelerations(t, q, v, z, vdot, lambda);
+  const int cb = j->chassis.body;
+  // The rig's world is the chassis's design frame: forces turn by R = R_design R_Jturnᵀ.
+  VecX qd = forward_kinematics(m);
+  ASSERT_TRUE(assemble_positions(m, qd).converged);
+  const Mat3 R = body_pose(qd, cb).R * body_pose(q, cb).R.transpose();
+  auto to_rig = [&](const VecX& QJ) {
+    VecX Q = QJ;
+    for (int b = 0; b < m.nb(); ++b) Q.segment<3>(6 * b) = R * QJ.segment<3>(6 * b);
+    Q.segment<6>(6 * cb).setZero();  // the clamp takes the chassis's own
+    return Q;
+  };
+  const TireSet& tires = *E.tires;
+  VecX Qv = VecX::Zero(m.ngc()), Qh = VecX::Zero(m.ngc()), Qi = VecX::Zero(m.ngc()), Qd;
+  for (int k = 0; k < static_cast<int>(m.tires.size()); ++k) {
+    const TireContact c = tire_contact(m, tires, k, q, v, tire_drive_force(E, k, q, v, z), &z);
+    ASSERT_TRUE(c.in_contact);
+    add_world_force(q, Qv, m.tires[k].body, c.point, c.fz * c.n);
+    add_world_force(q, Qh, m.tires[k].body, c.point, c.force.fx * c.e_x + c.force.fy * c.e_y, c.force.mz * c.n);
+  }
+  for (int b = 0; b < m.nb(); ++b) {
+    const Body& body = m.bodies[b];
+    const Vec3 w = v.segment<3>(6 * b + 3);
+    Qi.segment<3>(6 * b) = body.mass * (j->scene->gravity - vdot.segment<3>(6 * b));
+    Qi.segment<3>(6 * b + 3) = -body.inertia * vdot.segment<3>(6 * b + 3) - w.cross(body.inertia * w);
+  }
+  Effects dampers;
+  dampers.dampers = true;
+  generalized_forces(m, dampers, t, q, v, z, Qd);
+  const std::vector<VecX> loads{to_rig(Qv), to_rig(Qh), to_rig(Qi), to_rig(Qd)};
+  std::vector<KcLoad> applied;
+  for (const VecX& L : loads) applied.push_back([L](const VecX&, VecX& Q) { Q += L; });
+
+  const int rack = m.find_joint("steering_rack");
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const Transform X_C = j->chassis_frame(q), X_C0 = j->chassis_frame(qd);
+  for (const char* axle : {"front", "rear"}) {
+    SCOPED_TRACE(axle);
+    KcOptions o;
+    o.axle = axle;
+    // The axle's tyres and the J-turn's travels (wheel-centre height in C from design).
+    const int kl = j->tire(std::string(axle) == "front" ? "fl" : "rl"), kr = j->tire(std::string(axle) == "front" ? "fr" : "rr");
+    auto centre_in = [&](const Transform& X, const VecX& qq, int k) {
+      return Vec3(X.inverse() * (body_pose(qq, m.tires[k].body) * m.tires[k].center));
+    };
+    const double zl = centre_in(X_C, q, kl).z() - centre_in(X_C0, qd, kl).z(), zr = centre_in(X_C, q, kr).z() - centre_in(X_C0, qd, kr).z();
+    const KcHeld h = kc_hold(m, o, zl, zr, joint_coordinate(m, rack, q, nan), applied);
+    ASSERT_EQ(h.left_tire, kl);
+    // (1) The pose: both wheel centres where the J-turn has them in C: the pads hold the heights,
+    // the linkage does the rest (the rig's solves converge to 1e-12 m; measured 1e-14).
+    const Transform X_R = body_pose(h.q, cb) * j->chassis.X_BC;
+    for (int k : {kl, kr}) EXPECT_LT((centre_in(X_R, h.q, k) - centre_in(X_C, q, k)).norm(), 1e-10) << m.tires[k].name;
+    // (2) The balance, per pad: the sum of the loads' pad forces. The J-turn's accelerations and
+    // the rig's multipliers are two different linear solves on the same forces; on 4 kN wheel loads
+    // they agree to a few 1e-3 N (measured 2e-3). The bound, 0.01 N, is 2.5e-6 of the load and
+    // 30 times below the smallest budget term below (the dampers', 0.3 N·m at t/2 = 0.75 m).
+    const char* names[5] = {"elastic", "tyre vertical", "tyre lateral and longitudinal", "unsprung weight and inertia", "dampers"};
+    std::array<std::array<double, 2>, 5> pads{h.elastic, h.applied[0], h.applied[1], h.applied[2], h.applied[3]};
+    for (int side = 0; side < 2; ++side) {
+      double sum = 0;
+      for (const auto& p : pads) sum += p[side];
+      std::cout << "[ budget ] " << (side ? "right" : "left") << " pad: sum of the loads' forces " << sum << " N\n";
+      EXPECT_NEAR(sum, 0.0, 0.01) << (side ? "right" : "left") << " pad";
+    }
+    // (3) The roll-moment budget (N·m, (F_right − F_left)·t/2 of each load's pad forces: its share
+    // of the moment the pads would have to make up).
+    const double track = centre_in(X_C0, qd, kl).y() - centre_in(X_C0, qd, kr).y();
+    std::cout << "[ budget ] " << axle << " travels left " << zl * 1e3 << " mm, right " << zr * 1e3 << " mm; roll moment (N m):";
+    for (int k = 0; k < 5; ++k) std::cout << " " << names[k] << " " << (pads[k][1] - pads[k][0]) * track / 2 << ";";
+    std::cout << "\n";
+    // (4) The suspension roll from the rig's figure: the elastic moment over the axle's roll
+    // stiffness at design, against the J-turn's axle roll atan((z_R − z_L)/t). They differ by how
+    // the stiffness changes between design and the J-turn's travels: in pure roll by 0.7 % at 3°
+    // (the rig's roll table, front; 0.2 % rear), and with the heave (front +13 mm: the parallel
+    // table's front wheel rate is 3 % higher there, and the springs carry half of the front roll
+    // stiffness: 1.5 %). Together under 2 %.
+    KcOptions ro = o;
+    ro.events = {};
+    const double K = run_kc(m, ro).figure("roll_stiffness_N_m_per_rad");
+    const double M_el = (h.elastic[1] - h.elastic[0]) * track / 2, roll_axle = std::atan((zr - zl) / track);
+    std::cout << "[ budget ] " << axle << " suspension roll: elastic moment / rig roll stiffness " << M_el << " / " << K << " = "
+              << M_el / K * kDeg << " deg; J-turn " << roll_axle * kDeg << " deg\n";
+    EXPECT_NEAR(M_el / K, roll_axle, 0.02 * roll_axle);
+  }
+  std::cout << "[ budget ] J-turn roll " << JTurn::at(j->row(t), "roll_deg") << " deg: the suspension roll and the tyres' vertical deflection\n";
 }
 
 }  // namespace
