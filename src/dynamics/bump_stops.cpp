@@ -1,3 +1,5 @@
+#include <cmath>
+
 #include "dynamics/body_points.hpp"
 #include "dynamics/force_elements.hpp"
 
@@ -10,6 +12,19 @@ double excess(const BumpStop& b, double len) {
   if (len < b.min_length) return len - b.min_length;
   return 0.0;
 }
+
+// The tension (> 0 pulls the points together) at an excess e ≠ 0, and the energy stored: the
+// end's law of the penetration |e|, or k·e.
+double tension(const BumpStop& b, double e) {
+  const Curve& law = e > 0.0 ? b.extension_law : b.compression_law;
+  if (law.empty()) return b.stiffness * e;
+  return e > 0.0 ? law.value(e) : -law.value(-e);
+}
+double energy(const BumpStop& b, double e) {
+  const Curve& law = e > 0.0 ? b.extension_law : b.compression_law;
+  if (law.empty()) return 0.5 * b.stiffness * e * e;
+  return law.integral(std::abs(e));
+}
 }  // namespace
 
 void add_bump_stop_forces(const Model& model, const VecX& q, VecX& Q) {
@@ -20,9 +35,9 @@ void add_bump_stop_forces(const Model& model, const VecX& q, VecX& Q) {
     const double e = excess(b, len);
     if (e == 0.0 || len < 1e-12) continue;
     const Vec3 u = d / len;
-    const double tension = b.stiffness * e;
-    add_body(Q, b.body_i, -u.transpose() * a.J, -tension);
-    add_body(Q, b.body_j, u.transpose() * c.J, -tension);
+    const double T = tension(b, e);
+    add_body(Q, b.body_i, -u.transpose() * a.J, -T);
+    add_body(Q, b.body_j, u.transpose() * c.J, -T);
   }
 }
 
@@ -30,7 +45,7 @@ double bump_stop_potential(const Model& model, const VecX& q) {
   double V = 0.0;
   for (const BumpStop& b : model.bump_stops) {
     const double e = excess(b, (point_state(q, {}, b.body_j, b.s_j).p - point_state(q, {}, b.body_i, b.s_i).p).norm());
-    V += 0.5 * b.stiffness * e * e;
+    if (e != 0.0) V += energy(b, e);
   }
   return V;
 }

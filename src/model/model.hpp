@@ -85,13 +85,14 @@ struct SpringDamper {
   Curve spring_law, damper_law;     // when set: tension(extension), tension(rate) (spec.hpp)
 };
 
-// A linear end stop between two body points (bumpstops effect).
+// An end stop between two body points (bumpstops effect): linear, or a law per end.
 struct BumpStop {
   std::string name;
   SourceLocation where;
   int body_i = kGround, body_j = kGround;
   Vec3 s_i = Vec3::Zero(), s_j = Vec3::Zero();
   double stiffness = 0.0, min_length = 0.0, max_length = 0.0;
+  Curve compression_law, extension_law;  // when set: force(penetration) at that end (spec.hpp)
 };
 
 // An anti-roll bar force pair (antiroll effect); heights along the frame body's axis `up`.

@@ -441,9 +441,13 @@ class Builder {
       resolve_point_pair(bs, what, out);
       if (!(bs.stiffness >= 0.0) || !(bs.min_length >= 0.0) || !(bs.max_length >= bs.min_length))
         throw InputError(bs.where, what + " needs stiffness >= 0 and 0 <= min_length <= max_length");
+      if (bs.stiffness != 0.0 && !bs.compression_law.empty() && !bs.extension_law.empty())
+        throw InputError(bs.where, what + " has <force_deflection> laws at both ends and a stiffness (set by an override?); give one");
       out.stiffness = bs.stiffness;
       out.min_length = bs.min_length;
       out.max_length = bs.max_length;
+      out.compression_law = bs.compression_law;
+      out.extension_law = bs.extension_law;
       m_.bump_stops.push_back(out);
     }
     for (const auto& a : spec_.antiroll_bars) {

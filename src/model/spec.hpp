@@ -125,6 +125,10 @@ struct BumpStopSpec {
   std::string predecessor, successor;
   Vec3 p_P = Vec3::Zero(), p_S = Vec3::Zero();
   double stiffness = 0.0, min_length = 0.0, max_length = 0.0;
+  // <force_deflection end="compression|extension|both">: the force (≥ 0, resisting) against the
+  // penetration beyond min_length (compression) or max_length (extension), in place of stiffness
+  // at that end.
+  Curve compression_law, extension_law;
 };
 
 // An anti-roll bar as a force element (<antiroll_bar>): with h the height of a point along the

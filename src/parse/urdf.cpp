@@ -102,7 +102,8 @@ const std::map<std::string, ElementSchema>& schema() {
                          {"predecessor", "successor", "force_deflection", "force_velocity"}}},
       {"force_deflection", {{"polynomial", "table"}, {}}},
       {"force_velocity", {{"polynomial", "table"}, {}}},
-      {"bump_stop", {{"name", "stiffness", "min_length", "max_length"}, {"predecessor", "successor"}}},
+      {"bump_stop", {{"name", "stiffness", "min_length", "max_length"}, {"predecessor", "successor", "force_deflection"}}},
+      {"bump_stop>force_deflection", {{"polynomial", "table", "end"}, {}}},
       {"antiroll_bar", {{"name", "stiffness"}, {"frame", "left", "right"}}},
       {"antiroll_bar>frame", {{"link"}, {}}},
       {"antiroll_bar>left", {{"link"}, {"origin"}}},
@@ -330,6 +331,33 @@ class Reader {
       out.y.push_back(v[i + 1]);
     }
     return out;
+  }
+
+  // A bump stop's <force_deflection end="compression|extension|both"> laws (both by default): the
+  // force against the penetration, zero at contact (a table's first row is 0 0) and never pulling.
+  void read_bump_stop_laws(const XMLElement* e, BumpStopSpec& bs) const {
+    const std::string what = "bump_stop '" + bs.name + "'";
+    for (const XMLElement* f = e->FirstChildElement("force_deflection"); f; f = f->NextSiblingElement("force_deflection")) {
+      const std::string end = attr_or(f, "end", "both");
+      if (end != "both" && end != "compression" && end != "extension")
+        throw InputError(at(f), what + " <force_deflection> end must be 'compression', 'extension' or 'both', not '" + end + "'");
+      const Curve law = curve(f, "penetration");
+      if (law.kind == Curve::Kind::Table) {
+        if (law.x.front() != 0.0 || law.y.front() != 0.0)
+          throw InputError(at(f), what + " <force_deflection> table must start at '0 0' (no force at contact)");
+        for (size_t i = 0; i < law.y.size(); ++i)
+          if (law.y[i] < 0.0)
+            throw InputError(at(f), what + " <force_deflection> table: a stop pushes, its force must be >= 0 (row " + std::to_string(i + 1) + ")");
+      }
+      for (const char* side : {"compression", "extension"}) {
+        if (end != "both" && end != side) continue;
+        Curve& slot = std::string(side) == "compression" ? bs.compression_law : bs.extension_law;
+        if (!slot.empty()) throw InputError(at(f), what + " has two <force_deflection> laws for its " + side + " end");
+        slot = law;
+      }
+    }
+    if (e->Attribute("stiffness") && !bs.compression_law.empty() && !bs.extension_law.empty())
+      throw InputError(at(e), what + " has 'stiffness' and a <force_deflection> law at both ends; give one");
   }
 
   double number(const XMLElement* e, const char* name, double fallback) const {
@@ -1027,6 +1055,7 @@ class Reader {
         required(e, "max_length", "<bump_stop> '" + bs.name + "'");
         bs.min_length = number(e, "min_length", 0.0);
         bs.max_length = number(e, "max_length", 0.0);
+        read_bump_stop_laws(e, bs);
         spec.bump_stops.push_back(bs);
       } else if (tag == "antiroll_bar") {
         AntiRollBarSpec a;

@@ -194,6 +194,87 @@ TEST(ForceElements, BumpStopInsideItsRangeHasNoForceAndNoEnergy) {
   }
 }
 
+// Bump-stop laws from a data sheet: ab a progressive table at its compression end and a cubic at
+// its extension end; ga linear (stiffness) at compression and a table at extension. At lengths on
+// each side the force is the law's (closed form along the line) and minus the gradient of the
+// law's exact integral (the same finite-difference budget as the linear stops; the lengths keep
+// every penetration more than h from a table row).
+const std::string kBumpStopLaws = test::robot(
+    "  <link name=\"world\"/>\n" + offset_link("a") + offset_link("b", "-0.04 0.02 0.06", "-0.5 0.1 0.2") + floating("a") +
+    floating("b") +
+    R"(  <bump_stop name="ab" min_length="0.4" max_length="0.6">
+    <predecessor link="a"><origin xyz="0.1 0.2 -0.05"/></predecessor>
+    <successor link="b"><origin xyz="-0.15 0.05 0.1"/></successor>
+    <force_deflection end="compression" table="0 0 0.01 50 0.03 600 0.06 4000"/>
+    <force_deflection end="extension" polynomial="2000 0 3e5"/>
+  </bump_stop>
+  <bump_stop name="ga" stiffness="2500" min_length="0.3" max_length="0.5">
+    <predecessor link="world"><origin xyz="0.2 -0.1 0.3"/></predecessor>
+    <successor link="a"><origin xyz="-0.1 0.1 0.2"/></successor>
+    <force_deflection end="extension" table="0 0 0.02 100 0.05 1500"/>
+  </bump_stop>
+)");
+
+TEST(ForceElements, BumpStopLawsAreTheirCurvesAndMinusTheGradientOfTheirIntegrals) {
+  const Model m = test::build(kBumpStopLaws);
+  const Effects e = make_effects(m, scene_with({"bumpstops"}));
+  Perturbation rng(4711);
+  auto table = [](double p, std::vector<double> x, std::vector<double> y) {  // linear between rows, along the last beyond
+    size_t k = 0;
+    while (k + 2 < x.size() && p > x[k + 1]) ++k;
+    return y[k] + (y[k + 1] - y[k]) / (x[k + 1] - x[k]) * (p - x[k]);
+  };
+  const std::vector<double> ab_x{0, 0.01, 0.03, 0.06}, ab_y{0, 50, 600, 4000}, ga_x{0, 0.02, 0.05}, ga_y{0, 100, 1500};
+  // (ab, ga) lengths, and ab's tension there (> 0 pulls together) and the energies.
+  struct Case {
+    double L_ab, L_ga;
+  };
+  FdReport worst;
+  for (const Case& c : {Case{0.385, 0.46}, Case{0.355, 0.27}, Case{0.62, 0.535}, Case{0.67, 0.56}, Case{0.32, 0.58}}) {
+    SCOPED_TRACE(c.L_ab);
+    const double pab = c.L_ab < 0.4 ? 0.4 - c.L_ab : c.L_ab - 0.6;
+    const double T_ab = c.L_ab < 0.4 ? -table(pab, ab_x, ab_y) : 2000 * pab + 3e5 * pab * pab * pab;
+    for (int rep = 0; rep < 3; ++rep) {
+      const VecX q = bump_pose(m, rng, c.L_ab, c.L_ga);
+      const Vec3 Pa = point_state(q, {}, 0, m.bump_stops[0].s_i).p, Pb = point_state(q, {}, 1, m.bump_stops[0].s_j).p;
+      const Vec3 u = (Pb - Pa).normalized();
+      const VecX Q = element_forces(m, e, q, VecX::Zero(m.ngc()));
+      // Only ab acts on b: −T u on b's translation (rounding: 1e-12 of |Q| ≤ 4 kN).
+      EXPECT_LT((Q.segment<3>(6) - (-T_ab) * u).norm(), 1e-9);
+      worst.merge(expect_force_is_minus_gradient(m, e, q));
+    }
+  }
+  print_measured("bump-stop laws (15 poses)", worst);
+  // The energy is the law's integral: ga at 0.46 is inside its range, ab at compression 0.015:
+  // ∫ = ½·0.01·50 + (50 + 50 + 550/0.02·0.005)·0.005/2.
+  const VecX q = bump_pose(m, rng, 0.385, 0.46);
+  const double f015 = 50 + 550 / 0.02 * 0.005;
+  EXPECT_NEAR(potential_energy(m, e, q), 0.5 * 0.01 * 50 + 0.5 * (50 + f015) * 0.005, 1e-12);
+}
+
+TEST(ForceElements, BumpStopLawInputErrorsNameTheElement) {
+  auto error = [](const std::string& laws, const std::string& attrs = "") {
+    try {
+      test::build(test::robot("  <link name=\"world\"/>\n" + offset_link("a") + floating("a") + "  <bump_stop name=\"s\"" + attrs +
+                              R"( min_length="0.3" max_length="0.5"><predecessor link="world"/><successor link="a"/>)" + laws +
+                              "</bump_stop>\n"));
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error(R"(<force_deflection end="bump" polynomial="1"/>)").find("end must be 'compression', 'extension' or 'both', not 'bump'"),
+            std::string::npos);
+  EXPECT_NE(error(R"(<force_deflection table="0.01 0 0.02 100"/>)").find("must start at '0 0' (no force at contact)"), std::string::npos);
+  EXPECT_NE(error(R"(<force_deflection table="0 0 0.02 -100"/>)").find("its force must be >= 0 (row 2)"), std::string::npos);
+  EXPECT_NE(error(R"(<force_deflection polynomial="1"/><force_deflection end="extension" polynomial="2"/>)")
+                .find("two <force_deflection> laws for its extension end"),
+            std::string::npos);
+  EXPECT_NE(error(R"(<force_deflection polynomial="100"/>)", R"( stiffness="100")").find("'stiffness' and a <force_deflection> law at both ends"),
+            std::string::npos);
+  EXPECT_EQ(error(R"(<force_deflection end="compression" polynomial="100"/>)", R"( stiffness="100")"), "");
+}
+
 // Frame link `mount` welded (rotated, offset) to a moving body `carrier` (or to the world),
 // left and right points on two other moving bodies.
 std::string antiroll_model(bool frame_on_ground) {
