@@ -2,6 +2,7 @@
 // The kinematics-and-compliance rig (sim/kc_rig.hpp) on one axle: prints the figures at the
 // design position; with --out writes kc_AXLE_EVENT.csv per event, kc_AXLE.png (the channels
 // against travel, roll and rack, in the layout of a K&C report) and kc_AXLE.json.
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -13,6 +14,7 @@
 #include "commands.hpp"
 #include "io/files.hpp"
 #include "render/plot.hpp"
+#include "render/png_io.hpp"
 #include "sim/kc_rig.hpp"
 
 namespace loopsim::cli {
@@ -46,32 +48,48 @@ std::string table_csv(const KcTable& t) {
   return s;
 }
 
-// One panel per channel, left and right wheels as two series, against the event's parameter.
+// The layout K&C reports use: a column per event (parallel, roll, steer), a row per channel, the
+// left and right wheels as two series against the event's parameter (shared within a column).
 void plot(const KcReport& rep, const std::string& model_name, const fs::path& path) {
-  render::Figure f;
-  f.title = "K&C rig, " + rep.axle + " axle: " + model_name;
-  f.width = 1100;
-  f.shared_x = false;
   const std::vector<std::pair<std::string, std::string>> channels = {
       {"toe_deg", "toe [deg] (+ toe-in)"}, {"camber_deg", "camber [deg]"}, {"wheel_force_N", "pad force [N]"},
       {"half_track_change_m", "half-track change [m]"}};
+  std::vector<render::Image> columns;
   for (const KcTable& t : rep.tables) {
+    render::Figure f;
+    f.title = model_name + ", " + rep.axle + " axle: " + t.event;
+    f.width = 640;
+    f.shared_x = true;
     const std::string x_label = t.event == "parallel" ? "wheel travel [m] (+ jounce)" : t.event == "roll" ? "roll angle [deg] (+ right side down)"
                                                                                                            : "rack travel [m]";
     for (const auto& [ch, label] : channels) {
       if (t.event == "steer" && ch != "toe_deg" && ch != "camber_deg") continue;
       render::Panel p;
-      p.title = t.event + ": " + (t.event == "steer" && ch == "toe_deg" ? "road-wheel steer angle" : label);
+      const bool steer_angle = t.event == "steer" && ch == "toe_deg";
       p.x.label = x_label;
-      p.y.label = t.event == "steer" && ch == "toe_deg" ? "steer angle [deg] (+ left)" : label;
-      const std::string col = t.event == "steer" && ch == "toe_deg" ? "steer_deg" : ch;
+      p.y.label = steer_angle ? "steer angle [deg] (+ left)" : label;
+      const std::string col = steer_angle ? "steer_deg" : ch;
       p.series.push_back({"left", t.column(t.columns[0]), t.column("left_" + col)});
       p.series.push_back({"right", t.column(t.columns[0]), t.column("right_" + col)});
       f.panels.push_back(p);
     }
+    columns.push_back(render::draw_figure(f));
   }
-  if (f.panels.empty()) return;
-  render::write_figure_png(path.string(), f);
+  if (columns.empty()) return;
+  render::Image sheet;
+  for (const render::Image& c : columns) {
+    sheet.width += c.width;
+    sheet.height = std::max(sheet.height, c.height);
+  }
+  sheet.rgba.assign(static_cast<size_t>(sheet.width) * sheet.height * 4, 255);
+  int x0 = 0;
+  for (const render::Image& c : columns) {
+    for (int y = 0; y < c.height; ++y)
+      std::copy_n(c.rgba.begin() + static_cast<std::ptrdiff_t>(y) * c.width * 4, c.width * 4,
+                  sheet.rgba.begin() + (static_cast<std::ptrdiff_t>(y) * sheet.width + x0) * 4);
+    x0 += c.width;
+  }
+  render::write_png(path.string(), sheet, 6);
 }
 
 int run(Options o) {
