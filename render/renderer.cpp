@@ -141,10 +141,15 @@ void main() {}
 struct GpuMesh {
   GLuint vao = 0, vbo = 0, ibo = 0;
   GLsizei index_count = 0;
-  // A simplified version in the same index buffer after the full one (meshes only; lod_count 0
-  // when simplification did not pay): lod_error is its largest deviation, in mesh units.
-  GLsizei lod_count = 0;
-  double lod_error = 0.0;
+  // Simplified versions in the same index buffer after the full one, each at most a quarter of the
+  // one before (the first an eighth of the mesh), coarsest last (meshes only; none where
+  // simplification did not pay): an index range and a bound on its deviation from the full mesh,
+  // in mesh units.
+  struct Level {
+    GLsizei first = 0, count = 0;
+    double error = 0.0;
+  };
+  std::vector<Level> levels;
   Vec3 center = Vec3::Zero();       // bounding box centre and half extents, mesh frame
   Vec3 half_extent = Vec3::Zero();
   bool closed = false;              // the unit primitives: back faces are culled
@@ -336,6 +341,8 @@ struct Renderer::Impl {
   std::vector<int> order;
   std::vector<std::uint8_t> scratch;  // GL's bottom-up rows
   Image image;
+  Renderer::FrameStats stats;
+  long* triangles = &stats.triangles;  // where draw_mesh counts: the pass being drawn
 
   explicit Impl(const RenderOptions& o) : options(o), gl(context.gl()) {}
   ~Impl();
@@ -349,17 +356,17 @@ struct Renderer::Impl {
   void check_framebuffer(const char* what);
   void check_errors(const char* where);
   const GpuMesh& mesh_for(const DrawItem& item);
-  // The full mesh, or its simplified version when its deviation (lod_error scaled to world units)
-  // is below `invisible` world units at this item.
+  // The full mesh, or the coarsest simplified version whose deviation (its error bound scaled to
+  // world units) is below `invisible` (m).
   void draw_mesh(const GpuMesh& m, double scale = 1.0, double invisible = 0.0) {
     gl.BindVertexArray(m.vao);
-    if (m.lod_count > 0 && m.lod_error * scale < invisible)
-      glDrawElements(GL_TRIANGLES, m.lod_count, GL_UNSIGNED_INT,
-                     reinterpret_cast<const void*>(std::size_t(m.index_count) * sizeof(std::uint32_t)));
-    else
-      glDrawElements(GL_TRIANGLES, m.index_count, GL_UNSIGNED_INT, nullptr);
-  }
-};
+    GLsizei first = 0, count = m.index_count;
+    for (const GpuMesh::Level& l : m.levels)
+      if (l.error * scale < invisible) first = l.first, count = l.count;
+    *triangles += count / 3;
+    glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT,
+                   reinterpret_cast<const void*>(std::size_t(first) * sizeof(std::uint32_t)));
+  }};
 
 GLuint Renderer::Impl::compile(GLenum type, const std::string& source, const char* what) {
   const GLuint s = gl.CreateShader(type);
@@ -436,22 +443,35 @@ GpuMesh Renderer::Impl::upload(const std::vector<float>& v, const std::vector<st
   GpuMesh m;
   m.closed = closed;
   // Triangles reordered for the post-transform vertex cache (llvmpipe's vertex stage is the cost of
-  // a large mesh), then, for meshes, one simplified level at ≤ 0.5 % of the mesh's extent
-  // (meshoptimizer; kept when it removes at least half the triangles).
+  // a large mesh), then, for meshes of 256 triangles or more, a chain of simplified levels
+  // (meshoptimizer): the first at ≤ 0.5 % of the mesh's extent and at most an eighth of its
+  // triangles, each next one simplified from the one before to a quarter of its triangles, until
+  // fewer than 256 are left or a level would keep more than half of its input. A level's error
+  // bound is the sum of the deviations of the simplifications that led to it (each measured
+  // against its own input), so it bounds the deviation from the full mesh.
   const std::size_t nv = v.size() / 6;
   std::vector<std::uint32_t> idx(idx_in.size());
   if (!idx.empty()) meshopt_optimizeVertexCache(idx.data(), idx_in.data(), idx_in.size(), nv);
   m.index_count = static_cast<GLsizei>(idx.size());
   if (simplify && idx.size() >= 3 * 256) {
-    std::vector<std::uint32_t> lod(idx.size());
-    float error = 0.0f;
-    lod.resize(meshopt_simplify(lod.data(), idx.data(), idx.size(), v.data(), nv, 6 * sizeof(float), idx.size() / 8, 5e-3f, 0,
-                                &error));
-    if (!lod.empty() && 2 * lod.size() <= idx.size()) {
+    const double scale = meshopt_simplifyScale(v.data(), nv, 6 * sizeof(float));
+    std::vector<std::uint32_t> from(idx), lod(idx.size());
+    double bound = 0.0;
+    std::size_t target = idx.size() / 8 / 3 * 3;
+    float limit = 5e-3f;  // the first level keeps the mesh within 0.5 % of its extent; after it the
+                          // triangle count decides (the error is measured and carried in the bound)
+    while (from.size() >= 3 * 256) {
+      float error = 0.0f;
+      lod.resize(meshopt_simplify(lod.data(), from.data(), from.size(), v.data(), nv, 6 * sizeof(float), target, limit, 0,
+                                  &error));
+      if (lod.empty() || 2 * lod.size() > from.size()) break;
       meshopt_optimizeVertexCache(lod.data(), lod.data(), lod.size(), nv);
-      m.lod_count = static_cast<GLsizei>(lod.size());
-      m.lod_error = double(error) * meshopt_simplifyScale(v.data(), nv, 6 * sizeof(float));
+      bound += double(error) * scale;
+      m.levels.push_back({static_cast<GLsizei>(idx.size()), static_cast<GLsizei>(lod.size()), bound});
       idx.insert(idx.end(), lod.begin(), lod.end());
+      from.assign(lod.begin(), lod.end());
+      target = from.size() / 4 / 3 * 3;
+      limit = 1.0f;
     }
   }
   Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
@@ -656,6 +676,7 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
 
   // 1. Per item matrices and bounds (meshes are loaded/uploaded here, before any drawing).
   m.prepared.clear();
+  m.stats = {};
   for (const DrawItem& item : items) {
     const Vec3& s = item.scale;
     if (!(s.allFinite() && s.cwiseAbs().minCoeff() > 0) || !item.X_WG.p.allFinite() || !item.X_WG.R.allFinite())
@@ -727,6 +748,7 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
       glCullFace(GL_FRONT);  // closed bodies store their back faces: no acne on lit faces, half the fill
       glClear(GL_DEPTH_BUFFER_BIT);
       gl.UseProgram(m.depth_program);
+      m.triangles = &m.stats.shadow_triangles;
       for (const Impl::Prepared& p : m.prepared) {
         if (p.rgba[3] < 0.5f) continue;
         const Mat4f light_mvp = (L * p.model.cast<double>()).cast<float>();
@@ -746,6 +768,7 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
   }
 
   // 3. Main pass.
+  m.triangles = &m.stats.triangles;
   gl.BindFramebuffer(GL_FRAMEBUFFER, m.samples > 1 ? m.ms_fbo : m.resolve_fbo);
   glViewport(0, 0, o.width, o.height);
   glClearColor(o.background[0], o.background[1], o.background[2], 1.0f);
@@ -843,6 +866,8 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
   gl.BindFramebuffer(GL_FRAMEBUFFER, m.resolve_fbo);  // the frame, bound for reading
   m.check_errors("Renderer::draw");
 }
+
+Renderer::FrameStats Renderer::stats() const { return impl_->stats; }
 
 const Image& Renderer::read() {
   Impl& m = *impl_;

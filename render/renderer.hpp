@@ -34,9 +34,11 @@ struct RenderOptions {
   bool shadows = true;
   int shadow_map_size = 1024;          // 2048² costs ~2 ms more per 640×480 frame on llvmpipe
   int samples = 1;                       // MSAA samples (llvmpipe offers 4; costs ~45 % of the frame rate)
-  // Level of detail for meshes: each mesh also carries one simplified version (≤ 0.5 % of its
-  // extent, at most an eighth of its triangles), drawn where its deviation is invisible: below half
-  // a pixel at the item's nearest point in the picture, below one texel in the shadow map.
+  // Level of detail for meshes of 256 triangles or more: a chain of simplified versions (the first
+  // ≤ 0.5 % of the mesh's extent and at most an eighth of its triangles, each next a quarter of the
+  // one before, down to fewer than 256), and each draw takes the coarsest whose deviation bound is
+  // invisible: below half a pixel at the item's nearest point in the picture, below one texel in
+  // the shadow map.
   bool level_of_detail = true;
   std::array<float, 3> background{0.85f, 0.88f, 0.92f};
   Vec3 light_direction{-0.4, -0.3, -1.0};  // world, towards which the light shines
@@ -58,6 +60,13 @@ class Renderer {
   void draw(const std::vector<DrawItem>& items, const Camera& camera);
   // The last drawn frame, read back and flipped to top-first rows.
   const Image& read();
+
+  // What the last draw() sent to the GL: triangles in the main pass (ground included) and in the
+  // shadow pass, after the level-of-detail choice.
+  struct FrameStats {
+    long triangles = 0, shadow_triangles = 0;
+  };
+  FrameStats stats() const;
 
  private:
   struct Impl;

@@ -439,13 +439,15 @@ std::string fine_sphere_obj(int n) {
   return path.string();
 }
 
-// The level of detail is invisible: an 80 000-triangle sphere drawn small (far away, where the
-// simplified version is used in the picture and the shadow map) gives the picture of the full mesh
-// within the golden images' tolerance (16 levels, 0.5 % of the pixels), and so does the same
-// sphere close up (where the full mesh is drawn).
+// The level of detail is invisible: a 160 000-triangle sphere 1 m across, seen from 0.8 and 3 m
+// through a 40° lens and from 30 and 150 m through an 8° one, gives the picture of the full mesh
+// within the golden images' tolerance (16 levels, 0.5 % of the pixels) at each distance — and the
+// chain is used: no step out draws more triangles, and the farthest draws at most 1/32 of the mesh
+// (the chain's second level is a quarter of the first, an eighth of the mesh).
 TEST(Meshes, LevelOfDetailDoesNotChangeThePicture) {
   const std::string sphere = fine_sphere_obj(200);
-  for (double distance : {3.0, 30.0}) {
+  long previous = -1, full_mesh = 0;
+  for (double distance : {0.8, 3.0, 30.0, 150.0}) {
     RenderOptions o = small(320, 240);
     o.shadows = true;
     o.ground = true;
@@ -460,7 +462,16 @@ TEST(Meshes, LevelOfDetailDoesNotChangeThePicture) {
     const ImageDifference d = compare_images(lod.read(), full.read(), 16);
     EXPECT_LE(d.differing_pixels, 320 * 240 / 200) << "distance " << distance << ": max channel difference "
                                                    << d.max_channel_difference;
+    const long drawn = lod.stats().triangles - 2;  // less the ground's two
+    full_mesh = full.stats().triangles - 2;
+    std::printf("distance %5.1f m: %6ld of %ld triangles\n", distance, drawn, full_mesh);
+    if (previous >= 0) {
+      EXPECT_LE(drawn, previous) << "distance " << distance;
+    }
+    previous = drawn;
   }
+  EXPECT_EQ(full_mesh, 160000);
+  EXPECT_LE(32 * previous, full_mesh);
   std::filesystem::remove(sphere);
 }
 

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "dynamics/kinematics.hpp"
+#include "model/model.hpp"
 #include "parse/urdf.hpp"
 #include "render/draw_list.hpp"
 #include "render/png_io.hpp"
@@ -28,9 +29,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// An icosphere of 20·4³ = 1280 triangles as a binary STL file in the temporary folder.
-std::string icosphere_stl() {
-  static const std::string path = [] {
+// An icosphere of 20·4^levels triangles (3: 1 280; 8: 1 310 720) as a binary STL file in the
+// temporary folder, written once per process.
+std::string icosphere_stl(int levels = 3) {
+  static std::map<int, std::string> paths;
+  if (const auto it = paths.find(levels); it != paths.end()) return it->second;
+  const std::string path = [levels] {
     const double t = (1.0 + std::sqrt(5.0)) / 2.0;
     std::vector<Vec3> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
                            {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
@@ -38,7 +42,7 @@ std::string icosphere_stl() {
                                          {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
                                          {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
     for (Vec3& p : v) p.normalize();
-    for (int level = 0; level < 3; ++level) {
+    for (int level = 0; level < levels; ++level) {
       std::map<std::pair<int, int>, int> mid;
       const auto midpoint = [&](int a, int b) {
         const auto key = std::minmax(a, b);
@@ -53,7 +57,8 @@ std::string icosphere_stl() {
       }
       f = std::move(g);
     }
-    const std::string file = (fs::temp_directory_path() / "loopsim_bench_icosphere.stl").string();
+    const std::string file =
+        (fs::temp_directory_path() / ("loopsim_bench_icosphere_" + std::to_string(levels) + ".stl")).string();
     std::FILE* out = std::fopen(file.c_str(), "wb");
     if (!out) throw RenderError("cannot write " + file);
     char header[80] = "loopsim benchmark icosphere";
@@ -72,7 +77,7 @@ std::string icosphere_stl() {
     std::fclose(out);
     return file;
   }();
-  return path;
+  return paths[levels] = path;
 }
 
 // A mechanism-sized scene: 20 primitives (a 5 × 4 array of links, joints and bobs) and the mesh.
@@ -176,11 +181,101 @@ void BM_BuildScene(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(build_scene(m, X).data());
 }
 
+// The headline scene: the 18-body vehicle (models/vehicle/vehicle.urdf, ~14 k triangles, the
+// tyres' tread most of them) at its design pose, seen as the J-turn scene's follow camera sees it
+// (offset −6.5, 4.5, 2.6 m from the chassis, 45° field of view), 1024² shadow map, no MSAA: the
+// scene's own settings. Args: width, height, shadows. Draw only (waited for), and a whole frame
+// (draw, readback, PNG at level 1 written to a file) as loopsim pays for it on one thread.
+struct Vehicle {
+  Model model;
+  std::vector<DrawItem> items;
+  Camera camera;
+  Vehicle() {
+    Diagnostics d;
+    model = load_model(std::string(LOOPSIM_MODELS_DIR) + "/vehicle/vehicle.urdf", {}, d);
+    const auto X = link_poses(model, forward_kinematics(model));
+    items = build_scene(model, X);
+    const Vec3 chassis = X[model.find_link("chassis")].p;
+    camera.target = chassis;
+    camera.eye = chassis + Vec3(-6.5, 4.5, 2.6);
+    camera.fov_deg = 45;
+  }
+};
+
+const Vehicle& vehicle() {
+  static const Vehicle v;
+  return v;
+}
+
+RenderOptions vehicle_options(const benchmark::State& state) {
+  RenderOptions o;
+  o.width = static_cast<int>(state.range(0));
+  o.height = static_cast<int>(state.range(1));
+  o.shadows = state.range(2) != 0;
+  return o;
+}
+
+void BM_VehicleDraw(benchmark::State& state) {
+  const Vehicle& v = vehicle();
+  Renderer r(vehicle_options(state));
+  r.draw(v.items, v.camera);
+  wait_for_frame();
+  for (auto _ : state) {
+    r.draw(v.items, v.camera);
+    wait_for_frame();
+  }
+}
+
+void BM_VehicleFrame(benchmark::State& state) {
+  const Vehicle& v = vehicle();
+  Renderer r(vehicle_options(state));
+  const std::string file = (fs::temp_directory_path() / "loopsim_bench_vehicle.png").string();
+  r.draw(v.items, v.camera);
+  r.read();
+  for (auto _ : state) {
+    r.draw(v.items, v.camera);
+    write_png(file, r.read(), 1);
+  }
+}
+
+void vehicle_sizes(benchmark::internal::Benchmark* b) {
+  b->Args({640, 480, 1})->Args({960, 540, 1})->Args({640, 480, 0})->Args({960, 540, 0})
+      ->Unit(benchmark::kMillisecond)->UseRealTime();
+}
+
+// One link carrying a mesh of 1 310 720 triangles (an icosphere of 8 subdivisions, 1 m across) at
+// three distances from a 640×480 camera: near (filling the picture), at 10 m and at 40 m. Args: the
+// distance in m, level of detail on (1, the default) or off.
+void BM_MillionTriangles(benchmark::State& state) {
+  DrawItem mesh;
+  mesh.shape = DrawItem::Shape::Mesh;
+  mesh.mesh_path = icosphere_stl(8);
+  mesh.X_WG.p = Vec3(0.0, 0.0, 1.0);
+  mesh.scale = Vec3::Constant(0.5);
+  mesh.rgba = {0.85f, 0.6f, 0.2f, 1.0f};
+  const std::vector<DrawItem> items = {mesh};
+  Camera c;
+  c.target = mesh.X_WG.p;
+  c.eye = c.target + double(state.range(0)) * Vec3(0.6, -0.6, 0.52).normalized();
+  RenderOptions o;
+  o.level_of_detail = state.range(1) != 0;
+  Renderer r(o);
+  r.draw(items, c);  // loads, simplifies and uploads the mesh
+  wait_for_frame();
+  for (auto _ : state) {
+    r.draw(items, c);
+    wait_for_frame();
+  }
+}
+
 BENCHMARK(BM_BuildScene)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Draw)->Apply(sizes)->Args({640, 480, 1})->Args({1280, 720, 1});
 BENCHMARK(BM_Readback)->Apply(sizes);
 BENCHMARK(BM_Frame)->Apply(sizes);
 BENCHMARK(BM_EncodePng)->Apply(sizes);
+BENCHMARK(BM_VehicleDraw)->Apply(vehicle_sizes);
+BENCHMARK(BM_VehicleFrame)->Apply(vehicle_sizes);
+BENCHMARK(BM_MillionTriangles)->Args({2, 1})->Args({10, 1})->Args({40, 1})->Args({2, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace loopsim::render
