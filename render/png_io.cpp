@@ -40,9 +40,15 @@ bool write_rows(png_structp png, png_infop info, std::FILE* f, const Image& imag
   png_init_io(png, f);
   png_set_compression_level(png, level);
   png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+  // An opaque image (every alpha 255, as the renderer's frames are) is written as RGB: a quarter
+  // less for zlib to compress, and it reads back as the same RGBA.
+  bool opaque = true;
+  for (std::size_t k = 3; k < image.rgba.size() && opaque; k += 4) opaque = image.rgba[k] == 255;
   png_set_IHDR(png, info, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8,
-               PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+               opaque ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+               PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
+  if (opaque) png_set_filler(png, 0, PNG_FILLER_AFTER);  // rows stay RGBA in memory; libpng drops the 4th byte
   const std::size_t stride = std::size_t(image.width) * 4;
   for (int y = 0; y < image.height; ++y) png_write_row(png, image.rgba.data() + std::size_t(y) * stride);
   png_write_end(png, nullptr);

@@ -522,6 +522,25 @@ TEST(Png, RoundTripsRandomPixelsExactly) {
   }
 }
 
+// An opaque image (every alpha 255, as frames are) is stored as 8-bit RGB — byte 25 of the file is
+// the IHDR colour type, 2 for RGB, 6 for RGBA — and reads back as the same RGBA; one pixel with
+// alpha below 255 keeps the file RGBA.
+TEST(Png, OpaqueImagesAreStoredAsRgbAndReadBackUnchanged) {
+  for (bool opaque : {true, false}) {
+    Image image = random_image(41, 19, 3u);
+    for (std::size_t k = 3; k < image.rgba.size(); k += 4) image.rgba[k] = 255;
+    if (!opaque) image.rgba[4 * 100 + 3] = 254;
+    const fs::path file = temp_file(opaque ? "opaque.png" : "translucent.png");
+    write_png(file.string(), image, 1);
+    std::ifstream in(file, std::ios::binary);
+    std::vector<char> head(26);
+    in.read(head.data(), 26);
+    EXPECT_EQ(int(head[25]), opaque ? 2 : 6);
+    EXPECT_EQ(read_png(file.string()).rgba, image.rgba);
+    fs::remove(file);
+  }
+}
+
 // Writes an 8-bit PNG of another colour type with libpng directly.
 void write_other_png(const fs::path& file, int color_type, int w, int h, const std::vector<std::uint8_t>& rows,
                      int channels) {
