@@ -1,8 +1,9 @@
 // The OSMesa renderer. One frame:
 //   1. per item: model matrix (X_WG with the scale in the geometry frame), MVP, normal matrix and a
 //      bounding sphere, into a reused array (no allocation once the arrays have grown);
-//   2. shadow pass (options.shadows): depth of the casters into a shadow_map_size² depth texture,
-//      seen by an orthographic light camera fitted to the casters' bounding spheres;
+//   2. shadow pass (options.shadows): depth of the casters into (at most) a shadow_map_size² depth
+//      texture, seen by an orthographic light camera fitted to the casters' bounding spheres, one
+//      texel per pixel footprint at the nearest caster;
 //   3. main pass into the (multisampled) FBO: opaque items, the checker ground, then transparent
 //      items back to front with blending; Blinn–Phong per pixel (render/shading.hpp), one
 //      bilinear depth-compare lookup per pixel on the shadow map (2×2 PCF);
@@ -732,21 +733,33 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
       L(1, 3) = -cy / hy;
       L.block<1, 3>(2, 0) = 2.0 * light.transpose() / (d1 - d0);
       L(2, 3) = -(d1 + d0) / (d1 - d0);
+      // The map's resolution follows the picture: a texel is one pixel's footprint at the nearest
+      // caster (finer cannot sharpen an edge the 2×2 PCF draws over about a pixel; on the J-turn's
+      // vehicle it is 3.5× fewer texels than 1024² and a third of the frame's time at 640×480), at
+      // most shadow_map_size per side, in the lower-left corner of the texture (the rest stays
+      // cleared to depth 1: lit, like the border).
+      double nearest = INFINITY;
+      for (const Impl::Prepared& p : m.prepared)
+        if (p.rgba[3] >= 0.5f) nearest = std::min(nearest, std::max(p.eye_distance - p.radius, camera.near_m));
+      const double want = nearest / pixels_per_radian;
+      const int sx = std::clamp(int(std::ceil(2.0 * hx / want)), 16, m.shadow_size);
+      const int sy = std::clamp(int(std::ceil(2.0 * hy / want)), 16, m.shadow_size);
       Mat4d bias = Mat4d::Identity();
-      bias.block<3, 3>(0, 0) *= 0.5;
-      bias.block<3, 1>(0, 3) = Vec3::Constant(0.5);
+      bias(0, 0) = bias(0, 3) = 0.5 * sx / m.shadow_size;
+      bias(1, 1) = bias(1, 3) = 0.5 * sy / m.shadow_size;
+      bias(2, 2) = bias(2, 3) = 0.5;
       shadow_matrix = bias * L;
-      texel_world = 2.0 * std::max(hx, hy) / m.shadow_size;
+      texel_world = std::max(2.0 * hx / sx, 2.0 * hy / sy);
 
       gl.BindFramebuffer(GL_FRAMEBUFFER, m.shadow_fbo);
-      glViewport(0, 0, m.shadow_size, m.shadow_size);
+      glViewport(0, 0, sx, sy);
       glEnable(GL_DEPTH_TEST);
       glDepthMask(GL_TRUE);
       glDisable(GL_BLEND);
       glEnable(GL_POLYGON_OFFSET_FILL);
       glPolygonOffset(2.0f, 2.0f);
       glCullFace(GL_FRONT);  // closed bodies store their back faces: no acne on lit faces, half the fill
-      glClear(GL_DEPTH_BUFFER_BIT);
+      glClear(GL_DEPTH_BUFFER_BIT);  // the whole texture (a clear ignores the viewport)
       gl.UseProgram(m.depth_program);
       m.triangles = &m.stats.shadow_triangles;
       for (const Impl::Prepared& p : m.prepared) {

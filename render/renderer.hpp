@@ -32,7 +32,9 @@ struct RenderOptions {
   double ground_height = 0.0;            // m, plane z = ground_height (world z up) ...
   Vec3 ground_normal = Vec3::UnitZ();    // ... or the plane normal to this through the origin
   bool shadows = true;
-  int shadow_map_size = 1024;          // 2048² costs ~2 ms more per 640×480 frame on llvmpipe
+  // The shadow map's largest side in texels; a frame uses fewer where one texel per pixel footprint
+  // at the nearest caster needs fewer (render/renderer.cpp, the shadow pass).
+  int shadow_map_size = 1024;
   int samples = 1;                       // MSAA samples (llvmpipe offers 4; costs ~45 % of the frame rate)
   // Level of detail for meshes of 256 triangles or more: a chain of simplified versions (the first
   // ≤ 0.5 % of the mesh's extent and at most an eighth of its triangles, each next a quarter of the
