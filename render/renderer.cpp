@@ -352,6 +352,10 @@ struct Renderer::Impl {
   GLuint link(const std::string& vs, const std::string& fs, const char* what);
   const LitProgram& program(bool ground, bool shadows);
   GpuMesh upload(const std::vector<float>& v, const std::vector<std::uint32_t>& idx, bool closed, bool simplify = false);
+  // A unit primitive at several resolutions, finest first; errors[l]: level l's largest deviation
+  // from the exact shape, in mesh units.
+  GpuMesh upload_primitive(const std::vector<MeshBuilder>& levels, const std::vector<double>& errors);
+  void to_gpu(GpuMesh& m, const std::vector<float>& v, const std::vector<std::uint32_t>& idx);  // bounds, buffers
   void destroy(GpuMesh& m);
   void setup();
   void check_framebuffer(const char* what);
@@ -475,6 +479,35 @@ GpuMesh Renderer::Impl::upload(const std::vector<float>& v, const std::vector<st
       limit = 1.0f;
     }
   }
+  to_gpu(m, v, idx);
+  return m;
+}
+
+GpuMesh Renderer::Impl::upload_primitive(const std::vector<MeshBuilder>& levels, const std::vector<double>& errors) {
+  // The finest version first (its own index range from 0), then the coarser ones, each with its
+  // vertices appended and its deviation from the full version bounded by the sum of the two
+  // versions' deviations from the exact shape.
+  GpuMesh m;
+  m.closed = true;
+  std::vector<float> v;
+  std::vector<std::uint32_t> idx;
+  for (std::size_t l = 0; l < levels.size(); ++l) {
+    const auto base = static_cast<std::uint32_t>(v.size() / 6);
+    std::vector<std::uint32_t> level(levels[l].i.size());
+    meshopt_optimizeVertexCache(level.data(), levels[l].i.data(), level.size(), levels[l].v.size() / 6);
+    for (std::uint32_t& k : level) k += base;
+    if (l == 0)
+      m.index_count = static_cast<GLsizei>(level.size());
+    else
+      m.levels.push_back({static_cast<GLsizei>(idx.size()), static_cast<GLsizei>(level.size()), errors[l] + errors[0]});
+    v.insert(v.end(), levels[l].v.begin(), levels[l].v.end());
+    idx.insert(idx.end(), level.begin(), level.end());
+  }
+  to_gpu(m, v, idx);
+  return m;
+}
+
+void Renderer::Impl::to_gpu(GpuMesh& m, const std::vector<float>& v, const std::vector<std::uint32_t>& idx) {
   Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
   for (std::size_t k = 0; k < v.size(); k += 6) {
     const Vec3 p(v[k], v[k + 1], v[k + 2]);
@@ -497,7 +530,6 @@ GpuMesh Renderer::Impl::upload(const std::vector<float>& v, const std::vector<st
   gl.EnableVertexAttribArray(1);
   gl.VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<const void*>(3 * sizeof(float)));
   gl.BindVertexArray(0);
-  return m;
 }
 
 void Renderer::Impl::destroy(GpuMesh& m) {
@@ -545,8 +577,15 @@ void Renderer::Impl::setup() {
 
   const auto up = [&](const MeshBuilder& m, bool closed) { return upload(m.v, m.i, closed); };
   box = up(unit_box(), true);
-  cylinder = up(unit_cylinder(32), true);
-  sphere = up(unit_sphere(24, 16), true);
+  // Cylinders and spheres at coarser resolutions too, chosen by the meshes' rule (the drawn
+  // deviation below half a pixel, one shadow texel): a suspension link 2 cm thick, 8 m away, needs
+  // 8 segments, not 32. Deviation of a radius-½ polygon of n sides: ½(1 − cos(π/n)); a UV sphere
+  // adds its stacks' (n/2 stacks over π) to its slices'.
+  const auto polygon = [](int n) { return 0.5 * (1.0 - std::cos(M_PI / n)); };
+  cylinder = upload_primitive({unit_cylinder(32), unit_cylinder(16), unit_cylinder(8)},
+                              {polygon(32), polygon(16), polygon(8)});
+  sphere = upload_primitive({unit_sphere(24, 16), unit_sphere(12, 8), unit_sphere(8, 6)},
+                            {polygon(24) + polygon(32), polygon(12) + polygon(16), polygon(8) + polygon(12)});
   quad = up(unit_quad(), false);
 
   // Colour targets.
@@ -692,7 +731,8 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
     p.center = item.X_WG * s.cwiseProduct(mesh.center);
     p.radius = s.cwiseProduct(mesh.half_extent).norm();
     p.eye_distance = (p.center - camera.eye).norm();
-    p.scale = s.cwiseAbs().maxCoeff();
+    // The scale of the mesh's deviation: a cylinder's is radial (its sides are exact along z).
+    p.scale = item.shape == DrawItem::Shape::Cylinder ? std::max(std::abs(s.x()), std::abs(s.y())) : s.cwiseAbs().maxCoeff();
     p.rgba = item.rgba;
     p.mirrored = s.prod() * item.X_WG.R.determinant() < 0;
     m.prepared.push_back(p);

@@ -475,6 +475,36 @@ TEST(Meshes, LevelOfDetailDoesNotChangeThePicture) {
   std::filesystem::remove(sphere);
 }
 
+// Cylinders and spheres have coarser versions too (32, 16 and 8 segments; 24, 12 and 8 slices),
+// chosen by the same rule: a link 4 cm thick and a 6 cm ball, close up and 40 m away through a 4°
+// lens (half a pixel 5.8 mm there; the coarsest versions deviate by 1.6 and 3.7 mm), give the
+// picture drawn at full resolution within the golden tolerance, and far away draw the 8-segment
+// cylinder (32 triangles instead of 128) and the 8-slice sphere (80 instead of 720).
+TEST(Meshes, PrimitivesTakeCoarserVersionsWhereTheDifferenceIsInvisible) {
+  for (double distance : {1.5, 40.0}) {
+    RenderOptions o = small(320, 240);
+    o.shadows = true;
+    o.ground = true;
+    o.ground_height = -0.5;
+    Renderer lod(o);
+    o.level_of_detail = false;
+    Renderer full(o);
+    const Camera camera = looking_along_y(distance, distance > 10 ? 4.0 : 40.0);
+    const std::vector<DrawItem> items = {
+        item(DrawItem::Shape::Cylinder, Vec3(-0.2, 0, 0), Vec3(0.04, 0.04, 0.8), {0.8f, 0.3f, 0.2f, 1.0f}),
+        item(DrawItem::Shape::Sphere, Vec3(0.2, 0, 0), Vec3::Constant(0.06), {0.2f, 0.7f, 0.3f, 1.0f})};
+    lod.draw(items, camera);
+    full.draw(items, camera);
+    const ImageDifference d = compare_images(lod.read(), full.read(), 16);
+    EXPECT_LE(d.differing_pixels, 320 * 240 / 200) << "distance " << distance << ": max channel difference "
+                                                   << d.max_channel_difference;
+    EXPECT_EQ(full.stats().triangles, 128 + 720 + 2);  // the ground's 2 too
+    if (distance > 10) {
+      EXPECT_EQ(lod.stats().triangles, 32 + 80 + 2);
+    }
+  }
+}
+
 TEST(Meshes, AMissingFileIsARenderErrorNamingThePath) {
   const std::string missing = render_data("no_such_mesh.stl");
   Renderer r(small(32, 32));

@@ -224,6 +224,8 @@ void BM_VehicleDraw(benchmark::State& state) {
     r.draw(v.items, v.camera);
     wait_for_frame();
   }
+  state.counters["triangles"] = static_cast<double>(r.stats().triangles);
+  state.counters["shadow_triangles"] = static_cast<double>(r.stats().shadow_triangles);
 }
 
 void BM_VehicleFrame(benchmark::State& state) {
