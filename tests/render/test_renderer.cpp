@@ -439,6 +439,25 @@ std::string fine_sphere_obj(int n) {
   return path.string();
 }
 
+// The same items drawn with and without level of detail (320×240, shadows, ground 0.5 m below),
+// the two pictures compared at the golden tolerance's 16 levels; the renderers' triangle counts.
+struct LodComparison {
+  ImageDifference difference;
+  Renderer::FrameStats with_lod, without;
+};
+LodComparison compare_level_of_detail(const std::vector<DrawItem>& items, const Camera& camera) {
+  RenderOptions o = small(320, 240);
+  o.shadows = true;
+  o.ground = true;
+  o.ground_height = -0.5;
+  Renderer lod(o);
+  o.level_of_detail = false;
+  Renderer full(o);
+  lod.draw(items, camera);
+  full.draw(items, camera);
+  return {compare_images(lod.read(), full.read(), 16), lod.stats(), full.stats()};
+}
+
 // The level of detail is invisible: a 160 000-triangle sphere 1 m across, seen from 0.8 and 3 m
 // through a 40° lens and from 30 and 150 m through an 8° one, gives the picture of the full mesh
 // within the golden images' tolerance (16 levels, 0.5 % of the pixels) at each distance — and the
@@ -448,22 +467,12 @@ TEST(Meshes, LevelOfDetailDoesNotChangeThePicture) {
   const std::string sphere = fine_sphere_obj(200);
   long previous = -1, full_mesh = 0;
   for (double distance : {0.8, 3.0, 30.0, 150.0}) {
-    RenderOptions o = small(320, 240);
-    o.shadows = true;
-    o.ground = true;
-    o.ground_height = -0.5;
-    Renderer lod(o);
-    o.level_of_detail = false;
-    Renderer full(o);
-    const Camera camera = looking_along_y(distance, distance > 10 ? 8.0 : 40.0);
-    const std::vector<DrawItem> items = {mesh_item(sphere, Vec3::Zero())};
-    lod.draw(items, camera);
-    full.draw(items, camera);
-    const ImageDifference d = compare_images(lod.read(), full.read(), 16);
-    EXPECT_LE(d.differing_pixels, 320 * 240 / 200) << "distance " << distance << ": max channel difference "
-                                                   << d.max_channel_difference;
-    const long drawn = lod.stats().triangles - 2;  // less the ground's two
-    full_mesh = full.stats().triangles - 2;
+    const LodComparison c =
+        compare_level_of_detail({mesh_item(sphere, Vec3::Zero())}, looking_along_y(distance, distance > 10 ? 8.0 : 40.0));
+    EXPECT_LE(c.difference.differing_pixels, 320 * 240 / 200)
+        << "distance " << distance << ": max channel difference " << c.difference.max_channel_difference;
+    const long drawn = c.with_lod.triangles - 2;  // less the ground's two
+    full_mesh = c.without.triangles - 2;
     std::printf("distance %5.1f m: %6ld of %ld triangles\n", distance, drawn, full_mesh);
     if (previous >= 0) {
       EXPECT_LE(drawn, previous) << "distance " << distance;
@@ -481,26 +490,16 @@ TEST(Meshes, LevelOfDetailDoesNotChangeThePicture) {
 // picture drawn at full resolution within the golden tolerance, and far away draw the 8-segment
 // cylinder (32 triangles instead of 128) and the 8-slice sphere (80 instead of 720).
 TEST(Meshes, PrimitivesTakeCoarserVersionsWhereTheDifferenceIsInvisible) {
+  const std::vector<DrawItem> items = {
+      item(DrawItem::Shape::Cylinder, Vec3(-0.2, 0, 0), Vec3(0.04, 0.04, 0.8), {0.8f, 0.3f, 0.2f, 1.0f}),
+      item(DrawItem::Shape::Sphere, Vec3(0.2, 0, 0), Vec3::Constant(0.06), {0.2f, 0.7f, 0.3f, 1.0f})};
   for (double distance : {1.5, 40.0}) {
-    RenderOptions o = small(320, 240);
-    o.shadows = true;
-    o.ground = true;
-    o.ground_height = -0.5;
-    Renderer lod(o);
-    o.level_of_detail = false;
-    Renderer full(o);
-    const Camera camera = looking_along_y(distance, distance > 10 ? 4.0 : 40.0);
-    const std::vector<DrawItem> items = {
-        item(DrawItem::Shape::Cylinder, Vec3(-0.2, 0, 0), Vec3(0.04, 0.04, 0.8), {0.8f, 0.3f, 0.2f, 1.0f}),
-        item(DrawItem::Shape::Sphere, Vec3(0.2, 0, 0), Vec3::Constant(0.06), {0.2f, 0.7f, 0.3f, 1.0f})};
-    lod.draw(items, camera);
-    full.draw(items, camera);
-    const ImageDifference d = compare_images(lod.read(), full.read(), 16);
-    EXPECT_LE(d.differing_pixels, 320 * 240 / 200) << "distance " << distance << ": max channel difference "
-                                                   << d.max_channel_difference;
-    EXPECT_EQ(full.stats().triangles, 128 + 720 + 2);  // the ground's 2 too
+    const LodComparison c = compare_level_of_detail(items, looking_along_y(distance, distance > 10 ? 4.0 : 40.0));
+    EXPECT_LE(c.difference.differing_pixels, 320 * 240 / 200)
+        << "distance " << distance << ": max channel difference " << c.difference.max_channel_difference;
+    EXPECT_EQ(c.without.triangles, 128 + 720 + 2);  // the ground's 2 too
     if (distance > 10) {
-      EXPECT_EQ(lod.stats().triangles, 32 + 80 + 2);
+      EXPECT_EQ(c.with_lod.triangles, 32 + 80 + 2);
     }
   }
 }
