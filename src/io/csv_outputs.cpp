@@ -53,12 +53,17 @@ CsvFile::CsvFile(const std::string& path) : path_(path) {
 }
 
 CsvFile::~CsvFile() {
+  if (fd_ < 0) return;
+  try {
+    flush();  // the rows made so far, best effort (an error here has nowhere to go)
+  } catch (...) {
+  }
   if (fd_ >= 0) ::close(fd_);
 }
 
 void CsvFile::failed(int error_number) {
   if (fd_ >= 0) {
-    // Whatever part of the row reached the file goes again: the file ends with a whole row.
+    // Whatever part of a row reached the file goes again: the file ends with a whole row.
     // (Best effort: a truncation that fails leaves the part, and the error below is still raised.)
     [[maybe_unused]] const int cut = ::ftruncate(fd_, size_);
     ::close(fd_);
@@ -67,20 +72,31 @@ void CsvFile::failed(int error_number) {
   throw OutputError("cannot write " + path_ + ": " + std::strerror(error_number ? error_number : EIO));
 }
 
-void CsvFile::write_line() {
+void CsvFile::flush() {
+  written_at_ = std::chrono::steady_clock::now();
+  if (pending_.empty()) return;
   if (fd_ < 0) throw OutputError("cannot write " + path_ + ": the file was closed after an earlier failure");
   size_t done = 0;
-  while (done < line_.size()) {
-    const ssize_t n = ::write(fd_, line_.data() + done, line_.size() - done);
+  while (done < pending_.size()) {
+    const ssize_t n = ::write(fd_, pending_.data() + done, pending_.size() - done);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) failed(n < 0 ? errno : ENOSPC);
+    if (n <= 0) {
+      // Keep the whole rows that reached the file; failed() cuts the rest of the batch.
+      const int error_number = n < 0 ? errno : ENOSPC;
+      const size_t whole = done == 0 ? 0 : pending_.rfind('\n', done - 1) + 1;  // npos + 1 = 0
+      size_ += static_cast<long long>(whole);
+      pending_.clear();
+      failed(error_number);
+    }
     done += static_cast<size_t>(n);
   }
-  size_ += static_cast<long long>(line_.size());
+  size_ += static_cast<long long>(pending_.size());
+  pending_.clear();
 }
 
 void CsvFile::close() {
   if (fd_ < 0) return;
+  flush();
   const int fd = fd_;
   fd_ = -1;
   if (::close(fd) != 0) throw OutputError("cannot write " + path_ + ": " + std::strerror(errno));
@@ -88,13 +104,12 @@ void CsvFile::close() {
 
 void CsvFile::header(const std::vector<std::string>& columns) {
   columns_ = columns;
-  line_.clear();
   for (size_t i = 0; i < columns.size(); ++i) {
-    if (i) line_ += ',';
-    line_ += csv_field(columns[i]);
+    if (i) pending_ += ',';
+    pending_ += csv_field(columns[i]);
   }
-  line_ += '\n';
-  write_line();
+  pending_ += '\n';
+  flush();
 }
 
 void CsvFile::row(const std::vector<double>& values) {
@@ -108,17 +123,19 @@ void CsvFile::row(const std::vector<double>& values) {
     }
   // The shortest digits that read back as the same double (std::to_chars: round-trip exact, and
   // about 5× faster than printf's %.16g, which was 12 % of a J-turn run with its outputs).
-  // One write per row, unbuffered: the rows are on disk as the run goes.
-  line_.resize(values.size() * 25 + 1);
-  char* at = line_.data();
-  char* const end = line_.data() + line_.size();
+  // Appended to the batch (header): a write per 0.1 s or 64 kB, not per row.
+  const size_t start = pending_.size();
+  pending_.resize(start + values.size() * 25 + 1);
+  char* at = pending_.data() + start;
+  char* const end = pending_.data() + pending_.size();
   for (size_t i = 0; i < values.size(); ++i) {
     if (i) *at++ = ',';
     at = std::to_chars(at, end, values[i]).ptr;  // ≤ 24 characters for any finite double
   }
   *at++ = '\n';
-  line_.resize(static_cast<size_t>(at - line_.data()));
-  write_line();
+  pending_.resize(static_cast<size_t>(at - pending_.data()));
+  if (pending_.size() >= (std::size_t(1) << 16) || std::chrono::steady_clock::now() - written_at_ >= std::chrono::milliseconds(100))
+    flush();
 }
 
 BodiesCsv::BodiesCsv(const Model& model, const OutputSettings& out, const std::string& path) : model_(model), csv_(path) {

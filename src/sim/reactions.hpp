@@ -80,6 +80,9 @@ class ReactionsCsv : public OutputSink {
   // The joints of sim.scene().outputs.reactions; throws InputError (at outputs) for unknown names.
   ReactionsCsv(Simulation& sim, const std::string& csv_path);
   void sample(double t, const VecX& q, const VecX& v, const VecX& z) override;
+  void flush() override {
+    if (csv_) csv_->flush();
+  }
   void close() override {
     if (csv_) csv_->close();
   }

@@ -460,6 +460,7 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
   st.newton_iterations = is.newton_iterations;
   st.factorizations = dynamics_->kkt().factorizations() - factorizations0;
   st.projection_iterations = st.position_iterations + st.velocity_iterations;
+  for (OutputSink* sink : sinks) sink->flush();
   st.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   st.cpu_time_s = cpu_seconds() - cpu0;
   return res;

@@ -39,6 +39,9 @@ class OutputSink {
   virtual void sample_with_accelerations(double t, const VecX& q, const VecX& v, const VecX& z, const VecX& /*vdot*/) {
     sample(t, q, v, z);
   }
+  // Writes out what the sink holds so far (a file sink batches its rows), checked (OutputError);
+  // run() calls it before it returns, so its files are whole to the time reached.
+  virtual void flush() {}
   // Closes what the sink writes, checked (OutputError); sample() throws OutputError too.
   virtual void close() {}
 };

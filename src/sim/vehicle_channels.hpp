@@ -12,7 +12,7 @@
 //   fx_<w>_n, slip_ratio_<w>  per tyre, after the above: F_x (with rolling resistance and a welded
 //                            wheel's drive) and κ (0 on a welded wheel)
 // Each sample evaluates the accelerations once more, in its own Dynamics: the simulation's
-// caches and counters are untouched. Rows go to channels.csv (flushed per row) and stay in
+// caches and counters are untouched. Rows go to channels.csv (written in batches, io/csv_outputs.hpp) and stay in
 // memory for the end-of-run metrics and plots.
 #pragma once
 
@@ -35,6 +35,9 @@ class VehicleChannels : public OutputSink {
   // In a run: the chassis acceleration from the run's interpolant, no Eq. 23 solve per sample.
   bool uses_accelerations() const override { return true; }
   void sample_with_accelerations(double t, const VecX& q, const VecX& v, const VecX& z, const VecX& vdot) override;
+  void flush() override {
+    if (csv_) csv_->flush();
+  }
   void close() override {
     if (csv_) csv_->close();
   }

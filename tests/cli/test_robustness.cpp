@@ -316,6 +316,36 @@ TEST(Hostile, ANonFiniteValueIsNeverWrittenTheRowStopsTheRun) {
   fs::remove_all(dir);
 }
 
+// Rows are written in whole batches: the header at once; rows when 64 kB have gathered (or 0.1 s
+// has passed), on flush() and when the file goes (destructor or close) — every byte on disk is in
+// whole rows at each of those points.
+TEST(Files, CsvRowsGoOutInWholeBatches) {
+  const fs::path dir = test::fresh_dir("batches");
+  fs::create_directories(dir);
+  const fs::path file = dir / "x.csv";
+  const auto whole = [&] {
+    const std::string text = read(file);
+    return !text.empty() && text.back() == '\n';
+  };
+  {
+    CsvFile f(file.string());
+    f.header({"t", "a.q"});
+    EXPECT_EQ(read(file), "t,a.q\n");
+    // 4 000 rows of ~27 bytes pass 64 kB: at least one batch is out before the end, in whole rows.
+    for (int k = 0; k < 4000; ++k) f.row({0.001 * k, 1.0 / 3.0 + k});
+    EXPECT_GT(fs::file_size(file), 65536u);
+    EXPECT_TRUE(whole());
+    f.flush();
+    const std::string flushed = read(file);
+    EXPECT_EQ(std::count(flushed.begin(), flushed.end(), '\n'), 4001);
+    f.row({4.0, 2.0});
+  }  // the destructor writes the last row
+  const std::string text = read(file);
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 4002);
+  EXPECT_EQ(text.substr(text.size() - 4), "4,2\n");
+  fs::remove_all(dir);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Names and messages
 
@@ -472,21 +502,23 @@ TEST(Hostile, SweepPlanRefusesLineBreaksAndQuotesEveryArgument) {
 
 TEST(Faults, AFileThatCannotGrowIsExitOneNamingItWithWholeRows) {
   // RLIMIT_FSIZE makes writes fail with EFBIG past 20 kB, as a full disk does with ENOSPC: the run
-  // said "finished" with exit 0 and CSVs cut mid-line. bodies.csv of the four-bar passes 20 kB
-  // after about 35 rows.
+  // said "finished" with exit 0 and CSVs cut mid-line. bodies.csv and joints.csv of the four-bar
+  // both pass 20 kB in 2 s; which write fails first depends on when the batches go out (rows are
+  // written in batches), so the error names one of them, and the summary names the same.
   const fs::path dir = test::fresh_dir("fsize");
   const Child c = start({"run", test::models("examples/four_bar.yaml"), "--out", (dir / "out").string(), "--set", "duration=2"}, dir / "logs", 20000);
   EXPECT_EQ(wait_for(c), 1);
   const std::string err = read(c.err), out = read(c.out);
   EXPECT_EQ(count_lines(err), 1u) << err;
-  EXPECT_NE(err.find("bodies.csv: File too large"), std::string::npos) << err;
+  const std::string file = err.find("bodies.csv: File too large") != std::string::npos ? "bodies.csv" : "joints.csv";
+  EXPECT_NE(err.find(file + ": File too large"), std::string::npos) << err;
   EXPECT_EQ(out.find("finished"), std::string::npos) << out;
   EXPECT_NE(out.find("FAILED"), std::string::npos) << out;
   expect_whole_csv(dir / "out" / "bodies.csv");
   expect_whole_csv(dir / "out" / "joints.csv");
   const auto j = nlohmann::json::parse(read(dir / "out" / "summary.json"));
   EXPECT_EQ(j["status"], "failed");
-  EXPECT_NE(j["failure"].get<std::string>().find("bodies.csv"), std::string::npos);
+  EXPECT_NE(j["failure"].get<std::string>().find(file), std::string::npos);
   fs::remove_all(dir);
 }
 
