@@ -371,7 +371,8 @@ struct Renderer::Impl {
     *triangles += count / 3;
     glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT,
                    reinterpret_cast<const void*>(std::size_t(first) * sizeof(std::uint32_t)));
-  }};
+  }
+};
 
 GLuint Renderer::Impl::compile(GLenum type, const std::string& source, const char* what) {
   const GLuint s = gl.CreateShader(type);
@@ -775,9 +776,9 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
       L(2, 3) = -(d1 + d0) / (d1 - d0);
       // The map's resolution follows the picture: a texel is one pixel's footprint at the nearest
       // caster (finer cannot sharpen an edge the 2×2 PCF draws over about a pixel; on the J-turn's
-      // vehicle it is 3.5× fewer texels than 1024² and a third of the frame's time at 640×480), at
-      // most shadow_map_size per side, in the lower-left corner of the texture (the rest stays
-      // cleared to depth 1: lit, like the border).
+      // camera at 640×480 it is 3.5× fewer texels than 1024²), at most shadow_map_size per side, in
+      // the lower-left corner of the texture (the rest stays cleared to depth 1: lit, like the
+      // border; the casters' box has a 2 % margin, so the 2×2 lookups at its edge read lit texels).
       double nearest = INFINITY;
       for (const Impl::Prepared& p : m.prepared)
         if (p.rgba[3] >= 0.5f) nearest = std::min(nearest, std::max(p.eye_distance - p.radius, camera.near_m));
