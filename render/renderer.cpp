@@ -776,7 +776,7 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
       L(2, 3) = -(d1 + d0) / (d1 - d0);
       // The map's resolution follows the picture: a texel is one pixel's footprint at the nearest
       // caster (finer cannot sharpen an edge the 2×2 PCF draws over about a pixel; on the J-turn's
-      // camera at 640×480 it is 3.5× fewer texels than 1024²), at most shadow_map_size per side, in
+      // camera the map is 651² at 640×480, 732² at 960×540), at most shadow_map_size per side, in
       // the lower-left corner of the texture (the rest stays cleared to depth 1: lit, like the
       // border; the casters' box has a 2 % margin, so the 2×2 lookups at its edge read lit texels).
       double nearest = INFINITY;
