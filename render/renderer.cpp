@@ -753,9 +753,11 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
     a = a.norm() > 1e-3 ? a.normalized() : any_perpendicular(light);
     const Vec3 b = light.cross(a);
     double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY, d0 = INFINITY, d1 = -INFINITY;
+    double nearest = INFINITY;  // the nearest caster's distance from the eye (it sizes the map below)
     for (const Impl::Prepared& p : m.prepared) {
       if (p.rgba[3] < 0.5f) continue;
       shadows = true;
+      nearest = std::min(nearest, std::max(p.eye_distance - p.radius, camera.near_m));
       const double x = a.dot(p.center), y = b.dot(p.center), d = light.dot(p.center);
       x0 = std::min(x0, x - p.radius), x1 = std::max(x1, x + p.radius);
       y0 = std::min(y0, y - p.radius), y1 = std::max(y1, y + p.radius);
@@ -779,9 +781,6 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
       // camera the map is 651² at 640×480, 732² at 960×540), at most shadow_map_size per side, in
       // the lower-left corner of the texture (the rest stays cleared to depth 1: lit, like the
       // border; the casters' box has a 2 % margin, so the 2×2 lookups at its edge read lit texels).
-      double nearest = INFINITY;
-      for (const Impl::Prepared& p : m.prepared)
-        if (p.rgba[3] >= 0.5f) nearest = std::min(nearest, std::max(p.eye_distance - p.radius, camera.near_m));
       const double want = nearest / pixels_per_radian;
       const int sx = std::clamp(int(std::ceil(2.0 * hx / want)), 16, m.shadow_size);
       const int sy = std::clamp(int(std::ceil(2.0 * hy / want)), 16, m.shadow_size);
