@@ -641,6 +641,14 @@ class Reader {
       };
       visuals(link->visual_array, lx.visual_mesh_lines, ls.visuals);
       visuals(link->collision_array, lx.collision_mesh_lines, ls.collisions);
+      // urdfdom drops a <visual> it cannot read (a <material> without a name, for one) with only a
+      // console message: it is nothing to simulate, but a user sees an empty picture. Say so.
+      if (link->visual_array.size() < lx.visual_mesh_lines.size())
+        diag_.warn(at(lx.element), "link '" + name + "': " +
+                                       std::to_string(lx.visual_mesh_lines.size() - link->visual_array.size()) + " of " +
+                                       std::to_string(lx.visual_mesh_lines.size()) +
+                                       " <visual> elements were not read by urdfdom and are not drawn (urdfdom refuses, "
+                                       "for one, a <material> without a name)");
       spec.links.push_back(std::move(ls));
     }
 

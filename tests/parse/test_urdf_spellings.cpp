@@ -52,6 +52,27 @@ void expect_closure(const std::string& closure, JointType type, const std::strin
 // character reference or a bare '&' was decoded differently by the two (&#233; as one Latin-1
 // byte), urdfdom returned no joint of the name this reader knew, and the next line crashed
 // (fuzz_urdf). Both now see one text: the name is the one tinyxml2 decodes, in UTF-8.
+// Drake's four-bar (../shared/external-urdf/drake_four_bar_loop_joint.urdf) gives its visuals a
+// <material> without a name; urdfdom drops such a <visual> with only a console message, and the
+// frames were empty. The link's line gets a warning naming how many visuals were lost; a named
+// material is read as before.
+TEST(UrdfSpellings, AVisualUrdfdomDropsIsAWarningAtItsLink) {
+  const auto link = [](const std::string& material) {
+    return "  <link name=\"arm\"><inertial><mass value=\"1\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" "
+           "iyz=\"0\" izz=\"1\"/></inertial>\n    <visual><geometry><box size=\"1 1 1\"/></geometry>" +
+           material + "</visual></link>\n";
+  };
+  Diagnostics lost, kept;
+  const RobotSpec a = parse(test::robot(link("<material><color rgba=\"1 0 0 1\"/></material>")), lost);
+  const RobotSpec b = parse(test::robot(link("<material name=\"red\"><color rgba=\"1 0 0 1\"/></material>")), kept);
+  ASSERT_EQ(lost.warnings.size(), 1u);
+  EXPECT_NE(lost.warnings[0].str().find("link 'arm': 1 of 1 <visual> elements were not read"), std::string::npos)
+      << lost.warnings[0].str();
+  EXPECT_TRUE(kept.warnings.empty()) << kept.warnings.front().str();
+  ASSERT_EQ(b.links.size(), 1u);
+  EXPECT_EQ(b.links[0].visuals.size(), 1u);
+}
+
 TEST(UrdfSpellings, NamesWithCharacterReferencesReadTheSameThroughBothXmlReaders) {
   const std::vector<std::pair<std::string, std::string>> names{
       {"j&#233;", "j\xc3\xa9"}, {"j&#xe9;x", "j\xc3\xa9x"}, {"j&x", "j&x"}, {"j&amp;x", "j&x"}, {"j&lt;x&gt;", "j<x>"}};
