@@ -32,9 +32,11 @@ add_library(loopsim_core
   sim/vehicle_channels.cpp
   sim/reactions.cpp
   sim/kc_rig.cpp
+  sim/load.cpp
   io/csv_outputs.cpp
   io/reference_error.cpp
   io/files.cpp
+  io/model_report.cpp
 )
 add_library(loopsim::core ALIAS loopsim_core)
 if(LOOPSIM_FUZZ)
@@ -46,5 +48,6 @@ endif()
 target_include_directories(loopsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(loopsim_core
   PUBLIC Eigen3::Eigen
-  PRIVATE ${urdfdom_LIBRARIES} tinyxml2::tinyxml2 yaml-cpp)
+  PRIVATE ${urdfdom_LIBRARIES} tinyxml2::tinyxml2 yaml-cpp nlohmann_json::nlohmann_json)
 target_include_directories(loopsim_core PRIVATE ${urdfdom_INCLUDE_DIRS})
+target_compile_definitions(loopsim_core PRIVATE LOOPSIM_VERSION="${PROJECT_VERSION}")

@@ -10,6 +10,11 @@ namespace loopsim {
 DriverMotion DriverProfile::at(double t, bool left_limit) const {
   DriverMotion m;
   constexpr double pi = 3.14159265358979323846;
+  if (input) {
+    m.value = input_value + input_rate * (t - input_t0);
+    m.rate = input_rate;
+    return m;
+  }
   if (kind == DriverSettings::Kind::Ramp) {
     const DriverSettings& r = shape;
     // Right-continuous like the table's rate: at t0 the ramp's f̈, at t1 the held end's 0 (the step

@@ -25,6 +25,9 @@ struct DriverProfile {
   DriverSettings::Kind kind = DriverSettings::Kind::Table;
   std::vector<std::pair<double, double>> table;  // empty table: held at zero
   DriverSettings shape;                          // ramp and sine parameters
+  // Set between steps (Simulation::set_driver): value + rate·(t − t0), replacing the profile.
+  bool input = false;
+  double input_t0 = 0.0, input_value = 0.0, input_rate = 0.0;
   // At a corner the motion that follows it (right-continuous); with left_limit the one that
   // leads up to it (for the stages of a step that ends there).
   DriverMotion at(double t, bool left_limit = false) const;

@@ -55,15 +55,18 @@ VecX hermite_rate(double t, double t0, const VecX& y0, const VecX& f0, double t1
 }  // namespace
 
 Simulation::Simulation(const Model& model, const Scene& scene)
-    : model_(model), scene_(scene), effects_(make_effects(model, scene)), method_(method_from_string(scene.solver.method)) {
+    : model_(model),
+      scene_(scene),
+      effects_(make_effects(model, scene)),
+      method_(method_from_string(scene.solver.method)),
+      linear_(scene.solver.linear == "schur" ? LinearSolverKind::Schur : LinearSolverKind::Augmented),
+      end_time_(scene.duration) {
   if (model.nb() == 0)
     throw InputError(scene.model_where, "model " + model.file + " has no moving body: every link is welded to the ground (fixed joints only); there is nothing to simulate");
-  BaumgarteGains gains;
-  gains.enabled = method_ == Method::Baumgarte;
-  gains.alpha = scene.solver.baumgarte_alpha;
-  gains.beta = scene.solver.baumgarte_beta;
-  const LinearSolverKind linear = scene.solver.linear == "schur" ? LinearSolverKind::Schur : LinearSolverKind::Augmented;
-  dynamics_ = std::make_unique<Dynamics>(model_, effects_, linear, gains);
+  gains_.enabled = method_ == Method::Baumgarte;
+  gains_.alpha = scene.solver.baumgarte_alpha;
+  gains_.beta = scene.solver.baumgarte_beta;
+  dynamics_ = std::make_unique<Dynamics>(model_, effects_, linear_, gains_);
   projection_.method = method_ == Method::Lp ? ProjectionMethod::Lp : ProjectionMethod::Mlp;
   projection_.tolerance = scene.solver.projection_tolerance;
   projection_.max_iterations = scene.solver.max_projection_iterations;
@@ -242,201 +245,305 @@ void Simulation::set_redundant_rows(const std::vector<int>& rows) {
   dynamics_->kkt().set_active_rows(active);
 }
 
-RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
-                          const std::function<void(double, double)>& progress) {
+// The state of a started run.
+struct Simulation::Run {
+  explicit Run(const Model& model) : check_ws(model) {}
   RunResult res;
-  RunStats& st = res.stats;
-  const auto wall0 = std::chrono::steady_clock::now();
-  const double cpu0 = cpu_seconds();
-  const int nq = model_.nq(), nv = model_.ngc(), nz = effects_.aux_size();
-  const long factorizations0 = dynamics_->kkt().factorizations();
-
-  IntegratorOptions io;
-  io.rtol = io.atol = scene_.solver.tolerance;
-  io.h0 = scene_.solver.step;
-  if (scene_.solver.max_step > 0) io.h_max = scene_.solver.max_step;
-  auto integrator = make_integrator(scene_.solver.integrator, io);
+  std::unique_ptr<Integrator> integrator;
   OdeSystem sys;
-  sys.n = nq + nv + nz;
-  sys.rhs = [&](double t, const VecX& y, VecX& ydot) { dynamics_->derivative(t, y, ydot); };
-
-  const bool project = method_ == Method::Mlp || method_ == Method::Lp;
-  ProjectionWorkspace check_ws(model_);
+  bool project = false;
+  ProjectionWorkspace check_ws;  // π measured where nothing projects (baumgarte, none)
   VecX nu;
-  auto measure = [&](double tt, const VecX& q, const VecX& v) {
-    set_driver_motion(effects_, tt, check_ws.constraints);
-    evaluate_constraints(model_, q, check_ws.constraints, check_ws.phi, &check_ws.J);
-    evaluate_velocity_rhs(model_, check_ws.constraints, nu);
-    st.max_position_violation = std::max(st.max_position_violation, check_ws.phi.cwiseAbs().sum());
-    st.max_velocity_violation = std::max(st.max_velocity_violation, (check_ws.J * v - nu).cwiseAbs().sum());
-  };
-
   double t = 0.0;
-  if (state.z.size() != nz) state.z = VecX::Zero(nz);
-  VecX y(nq + nv + nz);
-  y << state.q, state.v, state.z;
-  st.energy_tracked = effects_.conservative();
-  if (st.energy_tracked) st.energy_initial = st.energy_final = energy(state);
-  measure(0.0, state.q, state.v);
-
-  const double T = scene_.duration;
+  VecX y;                        // (q, v, z) stacked
+  State state;                   // the same, split, after each step
   struct Clock {
     OutputSink* sink;
     double period;
     long next;  // index of the next sample
   };
   std::vector<Clock> clocks;
-  for (OutputSink* s : sinks) clocks.push_back({s, s->period() > 0 ? s->period() : scene_.outputs.every, 0});
+  std::vector<OutputSink*> sinks;
   VecX qe, ve, ze;
-  // yydot: ẏ at the sample (for sinks that use the accelerations).
-  auto emit = [&](Clock& c, double tt, const VecX& yy, const VecX& yydot) {
-    qe = yy.head(nq);
-    normalize_quaternions(qe, model_.nb());
-    ve = yy.segment(nq, nv);
-    ze = yy.tail(nz);
-    if (c.sink->uses_accelerations())
-      c.sink->sample_with_accelerations(tt, qe, ve, ze, yydot.segment(nq, nv));
-    else
-      c.sink->sample(tt, qe, ve, ze);
-  };
-  auto worst = [&](const ProjectionResult& p) { return p.worst_row >= 0 ? model_.row_labels[p.worst_row] : std::string("row"); };
+  std::vector<double> breaks;  // input-table corners in (0, ∞): steps land on each
+  size_t next_break = 0;
+  VecX y_raw, f_raw;           // at a corner: the state the step reached, before the rates jump
   bool previous_singular = false;
-  auto fail = [&](const std::string& why) {
-    res.ok = false;
-    res.failure = "t = " + fmt(t, 6) + " s: " + why;
-  };
+  bool restart_pending = false;  // an input changed between steps
+  bool finished = false;
+  long factorizations0 = 0;
+  std::chrono::steady_clock::time_point wall0;
+  double cpu0 = 0.0;
+  // accelerations() / multipliers(): a Dynamics of their own, evaluated once per step.
+  std::unique_ptr<Dynamics> query;
+  VecX vdot, lambda;
+  long query_step = -1, steps = 0;
+};
 
+Simulation::~Simulation() = default;
+
+void Simulation::require_run(const char* what) const {
+  if (!run_) throw std::logic_error(std::string(what) + ": no run started (call start() first)");
+}
+
+const State& Simulation::state() const {
+  require_run("state()");
+  return run_->state;
+}
+
+const RunResult& Simulation::result() const {
+  require_run("result()");
+  return run_->res;
+}
+
+void Simulation::set_end_time(double t) {
+  if (!(t >= 0.0) || !std::isfinite(t)) throw std::invalid_argument("end time " + fmt(t) + " is not a finite time >= 0");
+  if (run_ && t < run_->t) throw std::invalid_argument("end time " + fmt(t) + " s is before the time reached, " + fmt(run_->t) + " s");
+  end_time_ = t;
+}
+
+void Simulation::fail(const std::string& why) {
+  Run& r = *run_;
+  r.res.ok = false;
+  r.res.failure = "t = " + fmt(r.t, 6) + " s: " + why;
+}
+
+void Simulation::start(const State& initial, const std::vector<OutputSink*>& sinks) {
+  run_ = std::make_unique<Run>(model_);
+  Run& r = *run_;
+  RunStats& st = r.res.stats;
+  r.wall0 = std::chrono::steady_clock::now();
+  r.cpu0 = cpu_seconds();
+  const int nq = model_.nq(), nv = model_.ngc(), nz = effects_.aux_size();
+  r.factorizations0 = dynamics_->kkt().factorizations();
+
+  IntegratorOptions io;
+  io.rtol = io.atol = scene_.solver.tolerance;
+  io.h0 = scene_.solver.step;
+  if (scene_.solver.max_step > 0) io.h_max = scene_.solver.max_step;
+  r.integrator = make_integrator(scene_.solver.integrator, io);
+  r.sys.n = nq + nv + nz;
+  r.sys.rhs = [this](double t, const VecX& y, VecX& ydot) { dynamics_->derivative(t, y, ydot); };
+  r.project = method_ == Method::Mlp || method_ == Method::Lp;
+
+  r.state = initial;
+  r.state.t = 0.0;
+  if (r.state.z.size() != nz) r.state.z = VecX::Zero(nz);
+  r.y.resize(nq + nv + nz);
+  r.y << r.state.q, r.state.v, r.state.z;
+  st.energy_tracked = effects_.conservative();
+  if (st.energy_tracked) st.energy_initial = st.energy_final = energy(r.state);
+  set_driver_motion(effects_, 0.0, r.check_ws.constraints);
+  evaluate_constraints(model_, r.state.q, r.check_ws.constraints, r.check_ws.phi, &r.check_ws.J);
+  evaluate_velocity_rhs(model_, r.check_ws.constraints, r.nu);
+  st.max_position_violation = r.check_ws.phi.cwiseAbs().sum();
+  st.max_velocity_violation = (r.check_ws.J * r.state.v - r.nu).cwiseAbs().sum();
+
+  r.sinks = sinks;
+  for (OutputSink* s : sinks) r.clocks.push_back({s, s->period() > 0 ? s->period() : scene_.outputs.every, 0});
+  for (double b : time_breakpoints(effects_))
+    if (b > 0.0) r.breaks.push_back(b);
   try {
-    integrator->accepted(sys, t, y);
-    for (Clock& c : clocks) {
-      emit(c, 0.0, y, integrator->derivative());
+    r.integrator->accepted(r.sys, r.t, r.y);
+    for (Run::Clock& c : r.clocks) {
+      r.qe = r.y.head(nq);
+      normalize_quaternions(r.qe, model_.nb());
+      r.ve = r.y.segment(nq, nv);
+      r.ze = r.y.tail(nz);
+      if (c.sink->uses_accelerations())
+        c.sink->sample_with_accelerations(0.0, r.qe, r.ve, r.ze, r.integrator->derivative().segment(nq, nv));
+      else
+        c.sink->sample(0.0, r.qe, r.ve, r.ze);
       c.next = 1;
     }
-    double last_progress = 0.0;
-    // Input-table corners inside (0, T): the steps land on each (see time_breakpoints).
-    std::vector<double> breaks;
-    for (double b : time_breakpoints(effects_))
-      if (b > 0.0 && b < T * (1 - 1e-12)) breaks.push_back(b);
-    size_t next_break = 0;
-    VecX y_raw, f_raw;
-    while (t < T * (1 - 1e-12)) {
-      if (stop_ && *stop_) {
-        res.interrupted = true;
-        fail("interrupted");
-        break;
-      }
-      const double t0 = t;
-      const VecX y0 = y, f0 = integrator->derivative();
-      while (next_break < breaks.size() && breaks[next_break] <= t * (1 + 1e-12)) ++next_break;
-      const double target = next_break < breaks.size() ? breaks[next_break] : T;
-      dynamics_->set_step_end_corner(next_break < breaks.size() ? target : std::numeric_limits<double>::infinity());
-      integrator->step(sys, t, y, target - t);
-      const bool at_break = next_break < breaks.size() && target - t < 1e-12 * std::max(1.0, target);
-      if (at_break) t = target;
-      if (T - t < 1e-12 * T) t = T;  // land exactly on the end time
-      if (!(t > t0)) {
-        fail("the step did not advance the time (t + h == t): the step size is below the resolution of t");
-        break;
-      }
-      // At a corner the projections below apply the jump of the drivers' rates: samples before
-      // the corner are interpolated towards the state the step reached, before the jump.
-      if (at_break) {
-        y_raw = y;
-        sys.rhs(t, y_raw, f_raw);
-      }
-      if (!y.allFinite()) {
-        fail("the state is not finite (NaN or infinity)");
-        break;
-      }
-      VecX q = y.head(nq), v = y.segment(nq, nv);
-      const VecX z = y.tail(nz);
-      normalize_quaternions(q, model_.nb());
-      if (project) {
-        set_driver_motion(effects_, t, dynamics_->workspace().constraints);
-        const ProjectionResult pp = project_positions(model_, q, dynamics_->kkt(), dynamics_->workspace(), projection_);
-        ++st.position_projections;
-        st.position_iterations += pp.iterations;
-        st.projections_at_floor += pp.at_floor;
-        if (!pp.converged) {
-          // Every row is enforced here (projection.hpp): a stagnation is constraints that no nearby
-          // pose meets — a driver or load pulling the mechanism past its reach, or a step too large.
-          fail("position projection (Eq. 17) did not converge in " + std::to_string(pp.iterations) + " iterations: pi = " +
-               fmt(pp.violation) + " (tolerance " + fmt(projection_.tolerance) + ", rounding floor " + fmt(pp.floor) +
-               "), worst " + worst(pp) +
-               (pp.stagnated ? "; pi stopped decreasing: no nearby pose meets the constraints (a driver or load pulling "
-                               "the mechanism past its reach, or a step too large for the dynamics)"
-                             : ""));
-          break;
-        }
-        const ProjectionResult pv = project_velocities(model_, q, v, dynamics_->kkt(), dynamics_->workspace(), projection_);
-        dynamics_->factorized_at(q);
-        st.velocity_iterations += pv.iterations;
-        st.projections_at_floor += pv.at_floor;
-        if (!pv.converged && !pv.released) {
-          fail("velocity projection (Eq. 21) did not converge in " + std::to_string(pv.iterations) + " iterations: pi = " +
-               fmt(pv.violation) + " (tolerance " + fmt(projection_.tolerance) + "), worst " + worst(pv));
-          break;
-        }
-        const bool singular = pv.released || (pv.converged && dynamics_->kkt().last_solve_released());
-        if (singular) {
-          ++st.singular_steps;
-          if (!previous_singular) ++st.singular_passages;
-          st.max_singular_velocity_violation = std::max(st.max_singular_velocity_violation, pv.violation);
-        }
-        previous_singular = singular;
-        st.max_position_violation = std::max(st.max_position_violation, pp.violation);
-        st.max_velocity_violation = std::max(st.max_velocity_violation, pv.violation);
-      } else {
-        measure(t, q, v);
-      }
-      y << q, v, z;
-      dynamics_->set_step_end_corner(std::numeric_limits<double>::infinity());  // from here on: the motion after the corner
-      if (at_break)
-        integrator->restart(sys, t, y);
+  } catch (const OutputError& e) {
+    r.res.output_failed = true;
+    fail(e.what());
+  } catch (const IntegrationError& e) {
+    fail(std::string("the integrator failed: ") + e.what());
+  }
+}
+
+bool Simulation::step() {
+  require_run("step()");
+  return step_to(end_time_);
+}
+
+bool Simulation::advance_to(double t) {
+  require_run("advance_to()");
+  if (!std::isfinite(t) || t < run_->t) throw std::invalid_argument("advance_to(" + fmt(t) + "): before the time reached, " + fmt(run_->t) + " s");
+  if (t > end_time_) end_time_ = t;
+  while (run_->t < t * (1 - 1e-12))
+    if (!step_to(t)) return false;
+  return run_->res.ok;
+}
+
+// Stage `integrate`: one accepted step ending on the next input corner or on `limit`.
+bool Simulation::integrate(double limit, bool& at_break) {
+  Run& r = *run_;
+  const double t0 = r.t;
+  while (r.next_break < r.breaks.size() && r.breaks[r.next_break] <= r.t * (1 + 1e-12)) ++r.next_break;
+  // A corner counts before the end time (where the run stops anyway) and up to the step's limit.
+  const bool have_break = r.next_break < r.breaks.size() && r.breaks[r.next_break] < end_time_ * (1 - 1e-12) &&
+                          r.breaks[r.next_break] <= limit * (1 + 1e-12);
+  const double target = have_break ? r.breaks[r.next_break] : limit;
+  dynamics_->set_step_end_corner(have_break ? target : std::numeric_limits<double>::infinity());
+  r.integrator->step(r.sys, r.t, r.y, target - r.t);
+  at_break = have_break && target - r.t < 1e-12 * std::max(1.0, target);
+  if (at_break) r.t = target;
+  if (limit - r.t < 1e-12 * limit) r.t = limit;  // land exactly on the end time
+  if (!(r.t > t0)) {
+    fail("the step did not advance the time (t + h == t): the step size is below the resolution of t");
+    return false;
+  }
+  // At a corner the projections below apply the jump of the drivers' rates: samples before
+  // the corner are interpolated towards the state the step reached, before the jump.
+  if (at_break) {
+    r.y_raw = r.y;
+    r.sys.rhs(r.t, r.y_raw, r.f_raw);
+  }
+  if (!r.y.allFinite()) {
+    fail("the state is not finite (NaN or infinity)");
+    return false;
+  }
+  return true;
+}
+
+// Stages `project_positions` and `project_velocities` (mlp, lp), or the measured π (others).
+bool Simulation::project(VecX& q, VecX& v) {
+  Run& r = *run_;
+  RunStats& st = r.res.stats;
+  const double t = r.t;
+  if (!r.project) {
+    set_driver_motion(effects_, t, r.check_ws.constraints);
+    evaluate_constraints(model_, q, r.check_ws.constraints, r.check_ws.phi, &r.check_ws.J);
+    evaluate_velocity_rhs(model_, r.check_ws.constraints, r.nu);
+    st.max_position_violation = std::max(st.max_position_violation, r.check_ws.phi.cwiseAbs().sum());
+    st.max_velocity_violation = std::max(st.max_velocity_violation, (r.check_ws.J * v - r.nu).cwiseAbs().sum());
+    return true;
+  }
+  auto worst = [&](const ProjectionResult& p) { return p.worst_row >= 0 ? model_.row_labels[p.worst_row] : std::string("row"); };
+  set_driver_motion(effects_, t, dynamics_->workspace().constraints);
+  const ProjectionResult pp = project_positions(model_, q, dynamics_->kkt(), dynamics_->workspace(), projection_);
+  ++st.position_projections;
+  st.position_iterations += pp.iterations;
+  st.projections_at_floor += pp.at_floor;
+  if (!pp.converged) {
+    // Every row is enforced here (projection.hpp): a stagnation is constraints that no nearby
+    // pose meets — a driver or load pulling the mechanism past its reach, or a step too large.
+    fail("position projection (Eq. 17) did not converge in " + std::to_string(pp.iterations) + " iterations: pi = " +
+         fmt(pp.violation) + " (tolerance " + fmt(projection_.tolerance) + ", rounding floor " + fmt(pp.floor) +
+         "), worst " + worst(pp) +
+         (pp.stagnated ? "; pi stopped decreasing: no nearby pose meets the constraints (a driver or load pulling "
+                         "the mechanism past its reach, or a step too large for the dynamics)"
+                       : ""));
+    return false;
+  }
+  const ProjectionResult pv = project_velocities(model_, q, v, dynamics_->kkt(), dynamics_->workspace(), projection_);
+  dynamics_->factorized_at(q);
+  st.velocity_iterations += pv.iterations;
+  st.projections_at_floor += pv.at_floor;
+  if (!pv.converged && !pv.released) {
+    fail("velocity projection (Eq. 21) did not converge in " + std::to_string(pv.iterations) + " iterations: pi = " +
+         fmt(pv.violation) + " (tolerance " + fmt(projection_.tolerance) + "), worst " + worst(pv));
+    return false;
+  }
+  const bool singular = pv.released || (pv.converged && dynamics_->kkt().last_solve_released());
+  if (singular) {
+    ++st.singular_steps;
+    if (!r.previous_singular) ++st.singular_passages;
+    st.max_singular_velocity_violation = std::max(st.max_singular_velocity_violation, pv.violation);
+  }
+  r.previous_singular = singular;
+  st.max_position_violation = std::max(st.max_position_violation, pp.violation);
+  st.max_velocity_violation = std::max(st.max_velocity_violation, pv.violation);
+  return true;
+}
+
+// Stage `sample`: the samples whose times fall in (t0, t], on each sink's clock.
+void Simulation::sample(double t0, const VecX& y0, const VecX& f0, bool at_break) {
+  Run& r = *run_;
+  const int nq = model_.nq(), nv = model_.ngc(), nz = effects_.aux_size();
+  const double t = r.t, T = end_time_;
+  auto emit = [&](Run::Clock& c, double tt, const VecX& yy, const VecX& yydot) {
+    r.qe = yy.head(nq);
+    normalize_quaternions(r.qe, model_.nb());
+    r.ve = yy.segment(nq, nv);
+    r.ze = yy.tail(nz);
+    if (c.sink->uses_accelerations())
+      c.sink->sample_with_accelerations(tt, r.qe, r.ve, r.ze, yydot.segment(nq, nv));
+    else
+      c.sink->sample(tt, r.qe, r.ve, r.ze);
+  };
+  const VecX& f = r.integrator->derivative();
+  for (Run::Clock& c : r.clocks)
+    for (double tr = c.next * c.period; tr <= t * (1 + 1e-12) && tr <= T * (1 + 1e-12); tr = ++c.next * c.period)
+      if (at_break && tr < t * (1 - 1e-12))
+        emit(c, std::min(tr, T), hermite(tr, t0, y0, f0, t, r.y_raw, r.f_raw),
+             c.sink->uses_accelerations() ? hermite_rate(tr, t0, y0, f0, t, r.y_raw, r.f_raw) : r.f_raw);
       else
-        integrator->accepted(sys, t, y);
-      if (st.energy_tracked) {
-        state.q = q;
-        state.v = v;
-        st.energy_final = energy(state);
-        st.max_energy_drift = std::max(st.max_energy_drift, std::abs(st.energy_final - st.energy_initial));
-      }
-      // Samples whose times fall in (t0, t], on each sink's clock.
-      for (Clock& c : clocks)
-        for (double tr = c.next * c.period; tr <= t * (1 + 1e-12) && tr <= T * (1 + 1e-12); tr = ++c.next * c.period)
-          if (at_break && tr < t * (1 - 1e-12))
-            emit(c, std::min(tr, T), hermite(tr, t0, y0, f0, t, y_raw, f_raw),
-                 c.sink->uses_accelerations() ? hermite_rate(tr, t0, y0, f0, t, y_raw, f_raw) : f_raw);
-          else
-            emit(c, std::min(tr, T), hermite(std::min(tr, t), t0, y0, f0, t, y, integrator->derivative()),
-                 c.sink->uses_accelerations() ? hermite_rate(std::min(tr, t), t0, y0, f0, t, y, integrator->derivative())
-                                              : integrator->derivative());
-      if (progress) {
-        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-        if (wall - last_progress > 0.2) {
-          progress(t, wall);
-          last_progress = wall;
+        emit(c, std::min(tr, T), hermite(std::min(tr, t), t0, y0, f0, t, r.y, f),
+             c.sink->uses_accelerations() ? hermite_rate(std::min(tr, t), t0, y0, f0, t, r.y, f) : f);
+}
+
+bool Simulation::step_to(double limit) {
+  Run& r = *run_;
+  if (!r.res.ok || r.finished || !(r.t < limit * (1 - 1e-12))) return false;
+  if (stop_ && *stop_) {
+    r.res.interrupted = true;
+    fail("interrupted");
+    return false;
+  }
+  RunStats& st = r.res.stats;
+  const int nq = model_.nq(), nv = model_.ngc(), nz = effects_.aux_size();
+  bool ok = false;
+  try {
+    if (r.restart_pending) {
+      // An input set between steps: ẏ jumps here, as at a table's corner.
+      r.integrator->restart(r.sys, r.t, r.y);
+      r.restart_pending = false;
+    }
+    const double t0 = r.t;
+    const VecX y0 = r.y, f0 = r.integrator->derivative();
+    bool at_break = false;
+    if (integrate(limit, at_break)) {
+      VecX q = r.y.head(nq), v = r.y.segment(nq, nv);
+      const VecX z = r.y.tail(nz);
+      normalize_quaternions(q, model_.nb());
+      if (project(q, v)) {
+        r.y << q, v, z;
+        dynamics_->set_step_end_corner(std::numeric_limits<double>::infinity());  // from here on: the motion after the corner
+        // Stage `accelerations`: ẏ at the projected state.
+        if (at_break)
+          r.integrator->restart(r.sys, r.t, r.y);
+        else
+          r.integrator->accepted(r.sys, r.t, r.y);
+        ++r.steps;
+        if (st.energy_tracked) {
+          r.state.q = q;
+          r.state.v = v;
+          st.energy_final = energy(r.state);
+          st.max_energy_drift = std::max(st.max_energy_drift, std::abs(st.energy_final - st.energy_initial));
         }
+        sample(t0, y0, f0, at_break);
+        ok = true;
       }
     }
-    // The last sample at T when a clock does not divide the duration.
-    for (Clock& c : clocks)
-      if (res.ok && std::abs((c.next - 1) * c.period - T) > 1e-9 * T) emit(c, T, y, integrator->derivative());
   } catch (const OutputError& e) {
     // A file that cannot be written, or a value that is not finite: the run stops, the rows
     // before stay valid.
-    res.output_failed = true;
+    r.res.output_failed = true;
     fail(e.what());
   } catch (const IntegrationError& e) {
     std::string why = std::string("the integrator failed: ") + e.what();
-    if (previous_singular) {
+    if (r.previous_singular) {
       // The last accepted step passed a singular pose: name the row that was most nearly dependent
       // there (the pivots of the factorization at that state, kkt.hpp).
-      const VecX q = y.head(nq);
-      set_driver_motion(effects_, t, check_ws.constraints);
-      evaluate_constraints(model_, q, check_ws.constraints, check_ws.phi, &check_ws.J);
+      const VecX q = r.y.head(nq);
+      set_driver_motion(effects_, r.t, r.check_ws.constraints);
+      evaluate_constraints(model_, q, r.check_ws.constraints, r.check_ws.phi, &r.check_ws.J);
       KktSolver& kkt = dynamics_->kkt();
-      kkt.factorize(check_ws.J, Regularization::Release);
+      kkt.factorize(r.check_ws.J, Regularization::Release);
       double ratio = 0.0;
       const int row = kkt.weakest_row(&ratio);
       if (row >= 0)
@@ -446,24 +553,163 @@ RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
     }
     fail(why);
   }
-  state.t = t;
-  state.q = y.head(nq);
-  normalize_quaternions(state.q, model_.nb());
-  state.v = y.segment(nq, nv);
-  state.z = y.tail(nz);
-  res.t_end = t;
-  const IntegratorStats& is = integrator->stats();
+  r.state.t = r.t;
+  r.state.q = r.y.head(nq);
+  normalize_quaternions(r.state.q, model_.nb());
+  r.state.v = r.y.segment(nq, nv);
+  r.state.z = r.y.tail(nz);
+  r.res.t_end = r.t;
+  return ok;
+}
+
+RunResult Simulation::finish() {
+  require_run("finish()");
+  Run& r = *run_;
+  RunStats& st = r.res.stats;
+  if (!r.finished) {
+    // The last sample at the time reached when a clock does not land on it (a period that does
+    // not divide the duration).
+    if (r.res.ok) {
+      const double t = r.t;
+      const int nq = model_.nq(), nv = model_.ngc(), nz = effects_.aux_size();
+      try {
+        for (Run::Clock& c : r.clocks)
+          if (std::abs((c.next - 1) * c.period - t) > 1e-9 * t) {
+            r.qe = r.y.head(nq);
+            normalize_quaternions(r.qe, model_.nb());
+            r.ve = r.y.segment(nq, nv);
+            r.ze = r.y.tail(nz);
+            const VecX& f = r.integrator->derivative();
+            if (c.sink->uses_accelerations())
+              c.sink->sample_with_accelerations(t, r.qe, r.ve, r.ze, f.segment(nq, nv));
+            else
+              c.sink->sample(t, r.qe, r.ve, r.ze);
+          }
+      } catch (const OutputError& e) {
+        r.res.output_failed = true;
+        fail(e.what());
+      }
+    }
+    r.finished = true;
+  }
+  r.res.t_end = r.t;
+  const IntegratorStats& is = r.integrator->stats();
   st.steps = is.steps;
   st.rejected_steps = is.rejected;
   st.rhs_evaluations = is.rhs_evaluations;
   st.jacobian_evaluations = is.jacobian_evaluations;
   st.newton_iterations = is.newton_iterations;
-  st.factorizations = dynamics_->kkt().factorizations() - factorizations0;
+  st.factorizations = dynamics_->kkt().factorizations() - r.factorizations0;
   st.projection_iterations = st.position_iterations + st.velocity_iterations;
-  for (OutputSink* sink : sinks) sink->flush();
-  st.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  st.cpu_time_s = cpu_seconds() - cpu0;
+  for (OutputSink* sink : r.sinks) sink->flush();
+  st.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - r.wall0).count();
+  st.cpu_time_s = cpu_seconds() - r.cpu0;
+  return r.res;
+}
+
+RunResult Simulation::run(State& state, const std::vector<OutputSink*>& sinks,
+                          const std::function<void(double, double)>& progress) {
+  end_time_ = scene_.duration;
+  start(state, sinks);
+  double last_progress = 0.0;
+  while (step_to(end_time_))
+    if (progress) {
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - run_->wall0).count();
+      if (wall - last_progress > 0.2) {
+        progress(run_->t, wall);
+        last_progress = wall;
+      }
+    }
+  const RunResult res = finish();
+  state = run_->state;
   return res;
+}
+
+const VecX& Simulation::accelerations() {
+  require_run("accelerations()");
+  Run& r = *run_;
+  if (r.query_step != r.steps) {
+    if (!r.query) {
+      r.query = std::make_unique<Dynamics>(model_, effects_, linear_, gains_);
+      std::vector<char> active(model_.ncn(), 1);
+      for (int row : redundant_) active[row] = 0;
+      r.query->kkt().set_active_rows(active);
+    }
+    r.query->accelerations(r.t, r.state.q, r.state.v, r.state.z, r.vdot, r.lambda);
+    r.query_step = r.steps;
+  }
+  return r.vdot;
+}
+
+const VecX& Simulation::multipliers() {
+  accelerations();
+  return run_->lambda;
+}
+
+int Simulation::scalar_joint(const std::string& name, const char* what) const {
+  const int j = model_.find_joint(name);
+  if (j < 0 || !has_scalar_coordinate(model_.joints[j].type))
+    throw std::invalid_argument(std::string(what) + ": '" + name + "' is not a revolute, continuous or prismatic joint or loop of " + model_.file);
+  return j;
+}
+
+double Simulation::joint_position(const std::string& joint) {
+  const int j = scalar_joint(joint, "joint_position");
+  const State& s = state();
+  const auto it = unwrap_.find(j);
+  const double reference = it == unwrap_.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
+  const double value = joint_coordinate_rates(model_, j, s.q, s.v, reference).value;
+  if (model_.joints[j].type != JointType::Prismatic) unwrap_[j] = value;
+  return value;
+}
+
+double Simulation::joint_velocity(const std::string& joint) {
+  const int j = scalar_joint(joint, "joint_velocity");
+  const State& s = state();
+  return joint_coordinate_rates(model_, j, s.q, s.v, std::numeric_limits<double>::quiet_NaN()).rate;
+}
+
+Transform Simulation::link_pose(const std::string& link) const {
+  const int l = model_.find_link(link);
+  if (l < 0) throw std::invalid_argument("link_pose: '" + link + "' is not a link of " + model_.file);
+  const Link& k = model_.links[l];
+  return k.body == kGround ? k.X_BL : body_pose(state().q, k.body) * k.X_BL;
+}
+
+void Simulation::set_joint_effort(const std::string& joint, double effort) {
+  const int j = scalar_joint(joint, "set_joint_effort");
+  if (!std::isfinite(effort)) throw std::invalid_argument("set_joint_effort('" + joint + "'): the effort is not finite");
+  auto it = input_loads_.find(j);
+  if (it == input_loads_.end()) {
+    JointLoad load;
+    load.joint = j;
+    effects_.loads.push_back(load);
+    it = input_loads_.emplace(j, effects_.loads.size() - 1).first;
+  }
+  effects_.loads[it->second].effort = effort;
+  if (run_) {
+    run_->restart_pending = true;
+    run_->res.stats.energy_tracked = false;  // a load does work
+    run_->query_step = -1;
+  }
+}
+
+void Simulation::set_driver(const std::string& driver, double value, double rate) {
+  int d = -1;
+  for (size_t k = 0; k < model_.drivers.size(); ++k)
+    if (model_.drivers[k].name == driver) d = static_cast<int>(k);
+  if (d < 0) throw std::invalid_argument("set_driver: '" + driver + "' is not a <driver> of " + model_.file);
+  if (!std::isfinite(value) || !std::isfinite(rate)) throw std::invalid_argument("set_driver('" + driver + "'): the value or rate is not finite");
+  DriverProfile& p = effects_.drivers[d];
+  p.input = true;
+  p.input_t0 = run_ ? run_->t : 0.0;
+  p.input_value = value;
+  p.input_rate = rate;
+  if (run_) {
+    run_->restart_pending = true;
+    run_->res.stats.energy_tracked = false;  // a driver does work
+    run_->query_step = -1;
+  }
 }
 
 }  // namespace loopsim
