@@ -1,5 +1,7 @@
 # loopsim::core — the library. Layers (arrows point down): common → model → dynamics → solver;
 # parse/ and io/ on the side. Only parse/urdf.cpp sees urdfdom and tinyxml2.
+# Above it: loopsim::render (render/, the frames and plots), then loopsim::app (app/, a scene run
+# to its outputs and summary.json), then the command line (tools/loopsim).
 add_library(loopsim_core
   model/joint_type.cpp
   model/model.cpp
@@ -48,3 +50,6 @@ target_link_libraries(loopsim_core
   PUBLIC Eigen3::Eigen
   PRIVATE ${urdfdom_LIBRARIES} tinyxml2::tinyxml2 yaml-cpp)
 target_include_directories(loopsim_core PRIVATE ${urdfdom_INCLUDE_DIRS})
+
+# The run-a-scene layer, above core and render (app/CMakeLists.txt).
+add_subdirectory(app)

@@ -4,11 +4,10 @@ add_executable(loopsim
   loopsim/run.cpp
   loopsim/render.cpp
   loopsim/sweep.cpp
-  loopsim/frames.cpp
   loopsim/stop_signals.cpp
   loopsim/kc.cpp
 )
-target_link_libraries(loopsim PRIVATE loopsim::core loopsim::render CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(loopsim PRIVATE loopsim::app loopsim::core loopsim::render CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(loopsim PRIVATE LOOPSIM_VERSION="${PROJECT_VERSION}")
 set_target_properties(loopsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 

@@ -14,7 +14,7 @@
 #include "commands.hpp"
 #include "io/csv_outputs.hpp"
 #include "io/files.hpp"
-#include "frames.hpp"
+#include "app/frame_writer.hpp"
 #include "stop_signals.hpp"
 #include "parse/scene_yaml.hpp"
 #include "parse/urdf.hpp"

@@ -1,9 +1,10 @@
-// Frames: body poses rendered off-screen (OSMesa) to numbered PNG files on their own clock
-// (render.fps of simulated time), with frames/index.csv (frame, time). PNG encoding and writing run
-// on a second thread, overlapped with drawing; a new file per frame, no fsync. Each PNG is written
-// to a temporary name and renamed when complete, and index.csv is replaced (temp and rename) as
-// frames complete — at most every 0.2 s of wall time, and at finish() — so that a killed run
-// leaves only whole frames, each listed or about to be.
+// FrameWriter and FrameSink (loopsim::app): body poses rendered off-screen (OSMesa) to numbered
+// PNG files on their own clock (render.fps of simulated time), with frames/index.csv (frame,
+// time); used by `loopsim run` (as an output sink) and `loopsim render` (from bodies.csv). PNG
+// encoding and writing run on a second thread, overlapped with drawing; a new file per frame, no
+// fsync. Each PNG is written to a temporary name and renamed when complete, and index.csv is
+// replaced (temp and rename) as frames complete — at most every 0.2 s of wall time, and at
+// finish() — so that a killed run leaves only whole frames, each listed or about to be.
 #pragma once
 
 #include <chrono>
@@ -22,7 +23,7 @@
 #include "render/renderer.hpp"
 #include "sim/simulation.hpp"
 
-namespace loopsim::cli {
+namespace loopsim {
 
 class FrameWriter {
  public:
@@ -79,4 +80,4 @@ class FrameSink : public OutputSink {
 // `ffmpeg` on the PATH: frames → DIR/video.mp4 (returns a one-line status for the report).
 std::string write_video(const std::filesystem::path& dir, double fps);
 
-}  // namespace loopsim::cli
+}  // namespace loopsim

@@ -1,4 +1,6 @@
-#include "frames.hpp"
+// FrameWriter, FrameSink and write_video (frame_writer.hpp): the GL drawing, the PNG encoder thread,
+// frames/index.csv and ffmpeg.
+#include "app/frame_writer.hpp"
 
 #include <spawn.h>
 #include <sys/wait.h>
@@ -18,7 +20,7 @@
 
 extern char** environ;
 
-namespace loopsim::cli {
+namespace loopsim {
 
 namespace fs = std::filesystem;
 
@@ -180,4 +182,4 @@ std::string write_video(const fs::path& dir, double fps) {
                                                        : "video failed: ffmpeg returned an error";
 }
 
-}  // namespace loopsim::cli
+}  // namespace loopsim

@@ -1,0 +1,13 @@
+# loopsim::app — a scene run to its outputs, as a library: the output sinks, summary.json (the
+# RunSummary type, its only writer and reader), the ISO 7401 figures, the vehicle plot, the
+# reference comparison, the report text, and the rendered frames. It sits above loopsim::core and
+# loopsim::render; the loopsim command line (tools/loopsim) sits above it and adds only argument
+# parsing, signal handlers, printing and exit codes.
+add_library(loopsim_app
+  frame_writer.cpp
+)
+add_library(loopsim::app ALIAS loopsim_app)
+target_include_directories(loopsim_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(loopsim_app
+  PUBLIC loopsim::core loopsim::render nlohmann_json::nlohmann_json
+  PRIVATE Threads::Threads)
