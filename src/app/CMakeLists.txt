@@ -5,6 +5,7 @@
 # parsing, signal handlers, printing and exit codes.
 add_library(loopsim_app
   frame_writer.cpp
+  run_summary.cpp
 )
 add_library(loopsim::app ALIAS loopsim_app)
 target_include_directories(loopsim_app PUBLIC ${PROJECT_SOURCE_DIR}/src)

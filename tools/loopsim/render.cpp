@@ -8,13 +8,13 @@
 #include <iostream>
 #include <limits>
 #include <map>
-#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "commands.hpp"
 #include "io/csv_outputs.hpp"
 #include "io/files.hpp"
 #include "app/frame_writer.hpp"
+#include "app/run_summary.hpp"
 #include "stop_signals.hpp"
 #include "parse/scene_yaml.hpp"
 #include "parse/urdf.hpp"
@@ -63,11 +63,7 @@ int run(const Options& o) {
   const fs::path dir(o.dir);
   std::vector<std::string> sets;
   try {
-    std::ifstream sj(dir / "summary.json");
-    if (sj) {
-      const auto j = nlohmann::json::parse(sj);
-      if (j.contains("overrides")) sets = j["overrides"].get<std::vector<std::string>>();
-    }
+    if (const auto s = read_run_summary(dir); s && s->overrides) sets = *s->overrides;
   } catch (const std::exception&) {
     // No usable summary: render with the scene copy as it is.
   }

@@ -43,6 +43,7 @@
 #include <sstream>
 #include <thread>
 
+#include "app/run_summary.hpp"
 #include "commands.hpp"
 #include "stop_signals.hpp"
 #include "io/reference_error.hpp"
@@ -776,40 +777,28 @@ struct Row {
   std::vector<ColumnError> column_errors;               // per compared column
 };
 
-// The ISO 7401 step-steer figures of a summary.json as metric columns ("yaw_rate_deg_s.steady_state").
-std::vector<std::pair<std::string, double>> iso_metrics(const json& j) {
+// The ISO 7401 step-steer figures of a summary as metric columns ("yaw_rate_deg_s.steady_state").
+std::vector<std::pair<std::string, double>> iso_metrics(const RunSummary& s) {
   std::vector<std::pair<std::string, double>> m;
-  if (!j.contains("iso7401") || !j["iso7401"].is_object()) return m;
-  for (const auto& [channel, figures] : j["iso7401"].items())
-    for (const char* f : {"steady_state", "response_time_s", "peak_value", "peak_time_s", "overshoot"})
-      if (figures.is_object() && figures.contains(f))
-        m.emplace_back(channel + "." + f, figures[f].is_number() ? figures[f].get<double>() : kNaN);
+  if (!s.iso7401) return m;
+  for (const auto& [channel, r] : *s.iso7401) {
+    m.emplace_back(channel + ".steady_state", r.steady_state);
+    m.emplace_back(channel + ".response_time_s", r.response_time);
+    m.emplace_back(channel + ".peak_value", r.peak_value);
+    m.emplace_back(channel + ".peak_time_s", r.peak_time);
+    m.emplace_back(channel + ".overshoot", r.overshoot);
+  }
   return m;
 }
 
-std::vector<ColumnError> column_errors_of(const json& per_column) {
-  std::vector<ColumnError> out;
-  for (const auto& c : per_column) {
-    ColumnError e;
-    e.column = c.value("column", std::string());
-    e.max_abs = c.contains("max_abs") && c["max_abs"].is_number() ? c["max_abs"].get<double>() : kNaN;
-    e.worst_t = c.contains("worst_t") && c["worst_t"].is_number() ? c["worst_t"].get<double>() : kNaN;
-    e.reference_range = c.value("reference_range", 0.0);
-    out.push_back(e);
-  }
-  return out;
-}
-
-std::optional<json> read_summary(const fs::path& dir, std::string& why) {
-  std::ifstream in(dir / "summary.json");
-  if (!in) {
-    why = "no summary.json in " + dir.string() + " (not run, or not finished)";
-    return std::nullopt;
-  }
+// DIR/summary.json, or why there is none to use.
+std::optional<RunSummary> read_summary(const fs::path& dir, std::string& why) {
   try {
-    return json::parse(in);
-  } catch (const std::exception& e) {
-    why = "unreadable summary.json: " + std::string(e.what());
+    auto s = read_run_summary(dir);
+    if (!s) why = "no summary.json in " + dir.string() + " (not run, or not finished)";
+    return s;
+  } catch (const RunSummaryError& e) {
+    why = "unreadable summary.json: " + e.detail();
     return std::nullopt;
   }
 }
@@ -823,11 +812,6 @@ std::string last_log_line(const fs::path& dir) {
   return last;
 }
 
-double number_at(const json& j, const char* key) {
-  return j.contains(key) && j[key].is_number() ? j[key].get<double>() : kNaN;
-}
-long integer_at(const json& j, const char* key) { return j.contains(key) && j[key].is_number() ? j[key].get<long>() : -1; }
-
 // Fills a row from its run folder's summary.json (not the error).
 void read_row(Row& row) {
   std::string why;
@@ -838,36 +822,33 @@ void read_row(Row& row) {
     if (const std::string l = last_log_line(row.dir); !l.empty()) row.message += "; log: " + l;
     return;
   }
-  const json& j = *s;
-  const std::string status = j.value("status", std::string("failed"));
+  const std::string status = s->status.empty() ? "failed" : s->status;
   row.status = status == "ok" ? "ok" : "failed";
   if (status == "running" || status == "interrupted")  // killed, or stopped by a signal
     row.message = "not finished (summary.json says " + status + ")";
   else if (row.status == "failed")
-    row.message = j.value("failure", std::string("the run failed"));
-  row.wall = number_at(j, "wall_time_s");
-  row.cpu = number_at(j, "cpu_time_s");
-  row.steps = integer_at(j, "steps");
-  row.rhs = integer_at(j, "rhs_evaluations");
-  row.factorizations = integer_at(j, "factorizations");
-  row.projection_iterations = integer_at(j, "projection_iterations");
-  row.max_pi = number_at(j, "max_position_violation");
-  row.method = j.value("method", std::string());
-  row.integrator = j.value("integrator", std::string());
-  row.tolerance = number_at(j, "tolerance");
-  row.step = number_at(j, "step");
+    row.message = s->failure.empty() ? "the run failed" : s->failure;
+  row.wall = s->stats.wall_time_s;
+  row.cpu = s->stats.cpu_time_s;
+  row.steps = s->stats.steps;
+  row.rhs = s->stats.rhs_evaluations;
+  row.factorizations = s->stats.factorizations;
+  row.projection_iterations = s->stats.projection_iterations;
+  row.max_pi = s->stats.max_position_violation;
+  row.method = s->method;
+  row.integrator = s->integrator;
+  row.tolerance = s->tolerance;
+  row.step = s->step;
   row.accuracy = is_fixed_step(row.integrator) ? row.step : row.tolerance;
-  if (row.status == "ok") row.metrics = iso_metrics(j);
+  if (row.status == "ok") row.metrics = iso_metrics(*s);
 }
 
 // The scene copy of a run folder with its overrides (for the reference block).
 std::optional<Scene> scene_of_run(const fs::path& dir) {
   try {
-    std::vector<std::string> sets;
-    std::ifstream in(dir / "summary.json");
-    const json j = json::parse(in);
-    if (j.contains("overrides")) sets = j["overrides"].get<std::vector<std::string>>();
-    return parse_scene_file((dir / "scene.yaml").string(), sets);
+    const auto s = read_run_summary(dir);
+    if (!s) return std::nullopt;
+    return parse_scene_file((dir / "scene.yaml").string(), s->overrides.value_or(std::vector<std::string>{}));
   } catch (const std::exception&) {
     return std::nullopt;
   }
@@ -876,19 +857,19 @@ std::optional<Scene> scene_of_run(const fs::path& dir) {
 void error_from_scene_reference(Row& row) {
   std::string why;
   const auto s = read_summary(row.dir, why);
-  if (s && s->contains("reference_error")) {
-    const json& e = (*s)["reference_error"];
-    if (e.contains("failure")) {
+  if (s && s->reference_error) {
+    const ReferenceErrorRecord& x = *s->reference_error;
+    if (!x.failure.empty()) {
       row.status = "error";
-      row.message = e["failure"].get<std::string>();
+      row.message = x.failure;
       row.error_source = "scene reference";
       return;
     }
-    row.error = number_at(e, "max_abs");
-    if (e.contains("per_column")) row.column_errors = column_errors_of(e["per_column"]);
-    row.worst_column = e.value("worst_column", std::string());
-    row.worst_t = number_at(e, "worst_t");
-    row.error_source = "scene reference: " + e.value("source", std::string("the scene's reference block"));
+    row.error = x.error.max_abs;
+    row.column_errors = x.error.per_column;
+    row.worst_column = x.error.worst_column;
+    row.worst_t = x.error.worst_t;
+    row.error_source = "scene reference: " + (x.error.source.empty() ? std::string("the scene's reference block") : x.error.source);
     return;
   }
   // A run folder from a loopsim without the comparison in run: compare here.
@@ -1471,9 +1452,9 @@ Plan plan_from_run_dirs(const std::vector<fs::path>& dirs) {
     }
     std::vector<std::string> sets;
     std::string why;
-    if (const auto s = read_summary(d, why); s && s->contains("overrides")) {
-      sets = (*s)["overrides"].get<std::vector<std::string>>();
-      if (p.scene.empty()) p.scene = s->value("scene", std::string());
+    if (const auto s = read_summary(d, why); s && s->overrides) {
+      sets = *s->overrides;
+      if (p.scene.empty()) p.scene = s->scene;
     }
     runs.emplace_back(d, sets);
   }
@@ -1512,8 +1493,8 @@ Plan plan_from_run_dirs(const std::vector<fs::path>& dirs) {
     r.dir = *reference;
     // Its settings: its overrides, less those every run shares (the sweep's fixed --set values).
     std::string why;
-    if (const auto s = read_summary(*reference, why); s && s->contains("overrides"))
-      for (const auto& o : (*s)["overrides"].get<std::vector<std::string>>()) {
+    if (const auto s = read_summary(*reference, why); s && s->overrides)
+      for (const auto& o : *s->overrides) {
         const auto eq = o.find('=');
         const std::string k = o.substr(0, eq), v = eq == std::string::npos ? "" : o.substr(eq + 1);
         bool shared = true;
