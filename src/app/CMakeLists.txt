@@ -6,6 +6,7 @@
 add_library(loopsim_app
   frame_writer.cpp
   run_summary.cpp
+  run_scene.cpp
 )
 add_library(loopsim::app ALIAS loopsim_app)
 target_include_directories(loopsim_app PUBLIC ${PROJECT_SOURCE_DIR}/src)

@@ -3,8 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "model/scene.hpp"
-#include "parse/urdf.hpp"
+#include "app/run_scene.hpp"  // scene_model_options, stop_signal_name
 
 namespace loopsim::cli {
 
@@ -19,16 +18,5 @@ std::function<int()> add_run(CLI::App& app);
 std::function<int()> add_render(CLI::App& app);
 std::function<int()> add_sweep(CLI::App& app);
 std::function<int()> add_kc(CLI::App& app);
-
-// How a scene's model is read: its loop sidecar, base and model_overrides; missing meshes are warnings (rendering
-// draws stand-ins for them).
-inline UrdfOptions scene_model_options(const Scene& scene, const std::vector<std::string>& package_path) {
-  UrdfOptions o;
-  o.package_path = package_path;
-  o.loops_file = scene.loops;
-  o.base = scene.floating_base ? BaseMode::Floating : BaseMode::Fixed;
-  o.overrides = scene.model_overrides;
-  return o;
-}
 
 }  // namespace loopsim::cli

@@ -5,12 +5,13 @@
 
 #include <csignal>
 
+#include "app/run_scene.hpp"  // stop_signal_name
+
 namespace loopsim::cli {
 
 // 0 until a stop was asked for, then SIGINT or SIGTERM. Written only by the handler.
 volatile std::sig_atomic_t& stop_signal_flag();
 inline int stop_signal() { return stop_signal_flag(); }
-inline const char* stop_signal_name(int signo) { return signo == SIGINT ? "SIGINT" : signo == SIGTERM ? "SIGTERM" : "a signal"; }
 
 void install_stop_handlers();
 
