@@ -1,5 +1,5 @@
 // app/run_scene called directly (no CLI process): a small scene run into a temp folder, its files
-// and summary; bad input; a stop request; the reference comparison in the summary.
+// and summary; bad input; a stop request; the reference comparison; a vehicle whose plot is lost.
 #include <gtest/gtest.h>
 
 #include <csignal>
@@ -107,6 +107,35 @@ TEST(RunScene, ReferenceErrorIsInTheSummary) {
   EXPECT_LT(e.error.max_abs, 1e-6);
   EXPECT_NE(r.report.find("  reference: max abs error "), std::string::npos) << r.report;
   EXPECT_EQ(read_run_summary(dir)->reference_error->error.worst_column, e.error.worst_column);
+  fs::remove_all(dir);
+}
+
+TEST(RunScene, VehicleFiguresAndALostPlot) {
+  const fs::path dir = test::fresh_dir("run_scene_plot");
+  fs::create_directories(dir);
+  std::ofstream(dir / "plots") << "";  // a file where the plot's folder goes
+  RunRequest req;
+  req.scene = test::models("scenes/jturn.yaml");
+  req.sets = {"duration=0.3", "render.enabled=false"};
+  req.out = dir.string();
+  const RunOutcome r = run_scene(req);
+  EXPECT_EQ(r.exit, RunExit::Failed);
+  EXPECT_NE(r.error.find(": error: outputs lost: the plot was not written: "), std::string::npos) << r.error;
+  EXPECT_NE(r.report.find("  plot not written: "), std::string::npos) << r.report;
+  ASSERT_TRUE(r.summary);
+  const RunSummary& s = *r.summary;
+  EXPECT_EQ(s.status, "failed");
+  ASSERT_TRUE(s.initial_state);
+  EXPECT_TRUE(s.initial_state->equilibrium);
+  EXPECT_GT(s.initial_state->fz_fl_n, 1000);
+  ASSERT_TRUE(s.iso7401);
+  EXPECT_EQ(s.iso7401->size(), 4u);
+  // Learned after the rest of the summary, the failure is its last key, as the file has had it.
+  EXPECT_TRUE(s.failure_key_last);
+  const std::string text = test::read_text(dir / "summary.json");
+  EXPECT_EQ(text, run_summary_text(s));
+  EXPECT_NE(text.find("\n  \"failure\": \"the plot was not written: "), std::string::npos);
+  EXPECT_EQ(text.substr(text.size() - 4), "\"\n}\n");  // the failure string closes the file
   fs::remove_all(dir);
 }
 
