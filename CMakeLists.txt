@@ -60,9 +60,36 @@ if(NOT OSMESA_FOUND)
   message(FATAL_ERROR "loopsim needs OSMesa for off-screen rendering: install the Debian package 'libosmesa6-dev' (or run tools/setup)")
 endif()
 
+# The Python module (src/python): pybind11 and numpy from Debian (python3-dev, pybind11-dev,
+# python3-numpy). Not in the sanitizer build: an instrumented extension needs the sanitizer runtime
+# preloaded into the interpreter.
+# Debian's python3-numpy, python3-pytest and pybind11 are the system interpreter's: prefer it to
+# another python3 earlier on the PATH (pass -DPython3_EXECUTABLE=... to choose).
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+find_package(pybind11 CONFIG QUIET)
+if(Python3_FOUND AND pybind11_FOUND AND NOT LOOPSIM_SANITIZE)
+  set(loopsim_python_default ON)
+else()
+  set(loopsim_python_default OFF)
+endif()
+option(LOOPSIM_WITH_PYTHON "Build the Python module (needs python3-dev, pybind11-dev, python3-numpy)" ${loopsim_python_default})
+if(LOOPSIM_WITH_PYTHON)
+  if(NOT pybind11_FOUND)
+    message(FATAL_ERROR "LOOPSIM_WITH_PYTHON needs pybind11: install the Debian packages 'pybind11-dev' and 'python3-dev' (or run tools/setup)")
+  endif()
+  # The static libraries go into the extension module, a shared object.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+
 add_subdirectory(src)
 add_subdirectory(render)
 add_subdirectory(tools)
+if(LOOPSIM_WITH_PYTHON)
+  add_subdirectory(src/python)
+endif()
 
 if(LOOPSIM_BUILD_TESTS)
   loopsim_require(GTest libgtest-dev)

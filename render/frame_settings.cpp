@@ -1,6 +1,11 @@
 #include "render/frame_settings.hpp"
 
+#include "render/draw_list.hpp"
+#include "render/overlay.hpp"
+
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <set>
 #include <sstream>
 
@@ -126,6 +131,36 @@ Camera camera_at(const FrameSettings& s, double t, const Vec3& followed) {
     }
   }
   return c;
+}
+
+Image draw_frame(Renderer& renderer, const Model& model, FrameSettings& s, const std::vector<Transform>& X_WL, double t,
+                 double channel) {
+  Vec3 followed = Vec3::Zero();
+  if (s.mode == FrameSettings::CameraMode::Follow) {
+    const int l = model.find_link(s.follow_link);
+    if (l < 0) throw InputError({model.file, 0}, "render.camera.link names unknown link '" + s.follow_link + "'");
+    followed = X_WL[l].p;
+  }
+  const std::vector<DrawItem> items = build_scene(model, X_WL);
+  if (s.mode == FrameSettings::CameraMode::Fixed && !s.camera_placed && !items.empty()) {
+    // No camera given: frame the model as it is in the first frame, and keep that camera.
+    const auto [lo, hi] = bounding_box(items);
+    s.camera = frame_box(s.camera, lo, hi, static_cast<double>(s.options.width) / s.options.height);
+    s.camera_placed = true;
+  }
+  renderer.draw(items, camera_at(s, t, followed));
+  Image image = renderer.read();
+  char text[96];
+  const int scale = std::max(1, s.options.height / 240);
+  if (s.overlay_time) {
+    std::snprintf(text, sizeof text, "t = %.3f s", t);
+    draw_text(image, 8 * scale, 8 * scale, text, {20, 20, 20, 255}, scale);
+  }
+  if (std::isfinite(channel)) {
+    std::snprintf(text, sizeof text, "%s = %.4g", s.overlay_channel.c_str(), channel);
+    draw_text(image, 8 * scale, 20 * scale, text, {20, 20, 20, 255}, scale);
+  }
+  return image;
 }
 
 }  // namespace loopsim::render

@@ -50,3 +50,9 @@ endif()
 # where its daemons cannot start.
 add_test(NAME slurm_sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_slurm.sh $<TARGET_FILE:loopsim> ${PROJECT_SOURCE_DIR}/models ${PROJECT_SOURCE_DIR}/tools)
 set_tests_properties(slurm_sweep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400)
+# The Python module through pytest (tests/python), against the CLI and closed-form motions.
+if(LOOPSIM_WITH_PYTHON)
+  add_test(NAME python_api COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_api PROPERTIES TIMEOUT 600 ENVIRONMENT
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;LOOPSIM_EXE=$<TARGET_FILE:loopsim>;LOOPSIM_MODELS_DIR=${PROJECT_SOURCE_DIR}/models")
+endif()

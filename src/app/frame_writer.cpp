@@ -88,27 +88,7 @@ void FrameWriter::write_index() {
 }
 
 void FrameWriter::frame(double t, const std::vector<Transform>& X_WL, double channel) {
-  const Vec3 followed = follow_link_ >= 0 ? X_WL[follow_link_].p : Vec3::Zero();
-  const std::vector<render::DrawItem> items = render::build_scene(model_, X_WL);
-  if (settings_.mode == render::FrameSettings::CameraMode::Fixed && !settings_.camera_placed && count_ == 0 && !items.empty()) {
-    // No camera given: frame the model as it is in the first frame, and keep that camera.
-    const auto [lo, hi] = render::bounding_box(items);
-    settings_.camera = render::frame_box(settings_.camera, lo, hi,
-                                         static_cast<double>(settings_.options.width) / settings_.options.height);
-    settings_.camera_placed = true;
-  }
-  renderer_->draw(items, render::camera_at(settings_, t, followed));
-  render::Image image = renderer_->read();
-  char text[96];
-  const int scale = std::max(1, settings_.options.height / 240);
-  if (settings_.overlay_time) {
-    std::snprintf(text, sizeof text, "t = %.3f s", t);
-    render::draw_text(image, 8 * scale, 8 * scale, text, {20, 20, 20, 255}, scale);
-  }
-  if (std::isfinite(channel)) {
-    std::snprintf(text, sizeof text, "%s = %.4g", settings_.overlay_channel.c_str(), channel);
-    render::draw_text(image, 8 * scale, 20 * scale, text, {20, 20, 20, 255}, scale);
-  }
+  render::Image image = render::draw_frame(*renderer_, model_, settings_, X_WL, t, channel);
   char name[32];
   std::snprintf(name, sizeof name, "frame_%06ld.png", count_);
   {

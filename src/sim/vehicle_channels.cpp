@@ -61,8 +61,10 @@ VehicleChannels::VehicleChannels(Simulation& sim, const std::string& csv_path)
   std::vector<char> active(model_.ncn(), 1);
   for (int r : sim.redundant_rows()) active[r] = 0;
   dynamics_.kkt().set_active_rows(active);
-  csv_ = std::make_unique<CsvFile>(csv_path);
-  csv_->header(columns());
+  if (!csv_path.empty()) {
+    csv_ = std::make_unique<CsvFile>(csv_path);
+    csv_->header(columns());
+  }
 }
 
 std::vector<double> VehicleChannels::evaluate(double t, const VecX& q, const VecX& v, const VecX& z, const VecX* vdot) {
@@ -105,12 +107,12 @@ std::vector<double> VehicleChannels::evaluate(double t, const VecX& q, const Vec
 
 void VehicleChannels::sample(double t, const VecX& q, const VecX& v, const VecX& z) {
   rows_.push_back(evaluate(t, q, v, z));
-  csv_->row(rows_.back());
+  if (csv_) csv_->row(rows_.back());
 }
 
 void VehicleChannels::sample_with_accelerations(double t, const VecX& q, const VecX& v, const VecX& z, const VecX& vdot) {
   rows_.push_back(evaluate(t, q, v, z, &vdot));
-  csv_->row(rows_.back());
+  if (csv_) csv_->row(rows_.back());
 }
 
 std::vector<double> VehicleChannels::column(const std::string& name) const {

@@ -30,6 +30,7 @@ class VehicleChannels : public OutputSink {
  public:
   // Throws InputError (at outputs in the scene) when the scene has no vehicle.chassis or the model
   // lacks tyres fl, fr, rl and rr, or the tires effect is not named.
+  // An empty csv_path: no file (the channels are kept in memory and read with column()).
   VehicleChannels(Simulation& sim, const std::string& csv_path);
   void sample(double t, const VecX& q, const VecX& v, const VecX& z) override;
   // In a run: the chassis acceleration from the run's interpolant, no Eq. 23 solve per sample.

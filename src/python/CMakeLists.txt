@@ -1,0 +1,9 @@
+# The Python module `loopsim` (pybind11): the package src/python/loopsim/ with the extension
+# loopsim._core, assembled in build/python/loopsim/ (PYTHONPATH=build/python) and installed into
+# the prefix's Python site-packages. It links the same static libraries as the CLI, built as
+# position-independent code for that.
+pybind11_add_module(loopsim_python MODULE module.cpp)
+set_target_properties(loopsim_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/loopsim)
+target_link_libraries(loopsim_python PRIVATE loopsim::app)
+add_custom_command(TARGET loopsim_python POST_BUILD
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/loopsim/__init__.py ${CMAKE_BINARY_DIR}/python/loopsim/__init__.py)
