@@ -91,6 +91,35 @@ if(LOOPSIM_WITH_PYTHON)
   add_subdirectory(src/python)
 endif()
 
+# loopsim::loopsim: everything a program needs (the core, the renderer and the run-a-scene layer).
+add_library(loopsim_all INTERFACE)
+target_link_libraries(loopsim_all INTERFACE loopsim_app)
+set_target_properties(loopsim_all PROPERTIES EXPORT_NAME loopsim)
+add_library(loopsim::loopsim ALIAS loopsim_all)
+
+# cmake --install: the libraries (static), the headers under include/loopsim/ (the tree's layout:
+# <loopsim/loopsim.hpp> is the API's one header), the CLI, a CMake package (find_package(loopsim)
+# → loopsim::loopsim) and a pkg-config file; with the Python module, the package loopsim in
+# LOOPSIM_PYTHON_INSTALL_DIR. tests/install builds an outside project against such a prefix.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS loopsim_core loopsim_render loopsim_app loopsim_all EXPORT loopsimTargets
+        ARCHIVE DESTINATION lib LIBRARY DESTINATION lib)
+install(TARGETS loopsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY src/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/loopsim FILES_MATCHING PATTERN "*.hpp"
+        PATTERN "python" EXCLUDE PATTERN "yaml_document.hpp" EXCLUDE)
+install(DIRECTORY render/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/loopsim/render FILES_MATCHING PATTERN "*.hpp"
+        PATTERN "gl_context.hpp" EXCLUDE)
+install(EXPORT loopsimTargets NAMESPACE loopsim:: DESTINATION lib/cmake/loopsim)
+configure_package_config_file(src/loopsimConfig.cmake.in ${CMAKE_BINARY_DIR}/loopsimConfig.cmake
+                              INSTALL_DESTINATION lib/cmake/loopsim)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/loopsimConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/loopsimConfig.cmake ${CMAKE_BINARY_DIR}/loopsimConfigVersion.cmake
+        DESTINATION lib/cmake/loopsim)
+configure_file(src/loopsim.pc.in ${CMAKE_BINARY_DIR}/loopsim.pc @ONLY)
+# Relocatable (prefix from the file's own folder), so it sits in lib/pkgconfig.
+install(FILES ${CMAKE_BINARY_DIR}/loopsim.pc DESTINATION lib/pkgconfig)
+
 if(LOOPSIM_BUILD_TESTS)
   loopsim_require(GTest libgtest-dev)
   enable_testing()

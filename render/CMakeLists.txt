@@ -11,5 +11,6 @@ add_library(loopsim_render
   frame_settings.cpp
 )
 add_library(loopsim::render ALIAS loopsim_render)
-target_include_directories(loopsim_render PUBLIC ${PROJECT_SOURCE_DIR})
+set_target_properties(loopsim_render PROPERTIES EXPORT_NAME render)
+target_include_directories(loopsim_render PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/loopsim>)
 target_link_libraries(loopsim_render PUBLIC loopsim::core PRIVATE PkgConfig::OSMESA assimp::assimp PNG::PNG meshoptimizer::meshoptimizer)

@@ -41,13 +41,14 @@ add_library(loopsim_core
   io/model_report.cpp
 )
 add_library(loopsim::core ALIAS loopsim_core)
+set_target_properties(loopsim_core PROPERTIES EXPORT_NAME core)
 if(LOOPSIM_FUZZ)
   set_source_files_properties(
     model/joint_type.cpp model/model.cpp model/model_builder.cpp parse/resource_path.cpp parse/urdf.cpp
     parse/loops_sidecar.cpp parse/scene_yaml.cpp parse/yaml_document.cpp solver/assembly.cpp solver/mobility.cpp solver/gram_rank.cpp
     PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
 endif()
-target_include_directories(loopsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(loopsim_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/loopsim>)
 target_link_libraries(loopsim_core
   PUBLIC Eigen3::Eigen
   PRIVATE ${urdfdom_LIBRARIES} tinyxml2::tinyxml2 yaml-cpp nlohmann_json::nlohmann_json)

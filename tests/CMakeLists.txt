@@ -56,3 +56,10 @@ if(LOOPSIM_WITH_PYTHON)
   set_tests_properties(python_api PROPERTIES TIMEOUT 600 ENVIRONMENT
     "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;LOOPSIM_EXE=$<TARGET_FILE:loopsim>;LOOPSIM_MODELS_DIR=${PROJECT_SOURCE_DIR}/models")
 endif()
+# cmake --install, then an outside project against the prefix (find_package and pkg-config), its
+# CLI and its Python package.
+if(LOOPSIM_WITH_PYTHON)
+  set(loopsim_python_dir ${LOOPSIM_PYTHON_INSTALL_DIR})
+endif()
+add_test(NAME install_and_use COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${loopsim_python_dir})
+set_tests_properties(install_and_use PROPERTIES TIMEOUT 600)

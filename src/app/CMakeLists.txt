@@ -9,7 +9,8 @@ add_library(loopsim_app
   run_scene.cpp
 )
 add_library(loopsim::app ALIAS loopsim_app)
-target_include_directories(loopsim_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
+set_target_properties(loopsim_app PROPERTIES EXPORT_NAME app)
+target_include_directories(loopsim_app PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src> $<INSTALL_INTERFACE:include/loopsim>)
 target_link_libraries(loopsim_app
   PUBLIC loopsim::core loopsim::render nlohmann_json::nlohmann_json
   PRIVATE Threads::Threads)
