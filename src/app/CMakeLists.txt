@@ -1,12 +1,20 @@
 # loopsim::app — a scene run to its outputs, as a library: the output sinks, summary.json (the
 # RunSummary type, its only writer and reader), the ISO 7401 figures, the vehicle plot, the
-# reference comparison, the report text, and the rendered frames. It sits above loopsim::core and
+# reference comparison, the report text, the rendered frames, and the sweep (sweep_*: the plan of a
+# work-precision sweep or parameter study, the pool of child runs, the collection of their
+# folders, the table, front, diagram and sensitivity summary, and the batch files). It sits above loopsim::core and
 # loopsim::render; the loopsim command line (tools/loopsim) sits above it and adds only argument
 # parsing, signal handlers, printing and exit codes.
 add_library(loopsim_app
   frame_writer.cpp
   run_summary.cpp
   run_scene.cpp
+  sweep_plan.cpp
+  sweep_pool.cpp
+  sweep_collect.cpp
+  sweep_report.cpp
+  sweep_sensitivity.cpp
+  sweep_batch.cpp
 )
 add_library(loopsim::app ALIAS loopsim_app)
 target_include_directories(loopsim_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
