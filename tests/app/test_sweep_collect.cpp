@@ -181,7 +181,8 @@ TEST(SweepPareto, CheapestRunPerDecade) {
 }
 
 TEST(SweepPareto, FrontStartsAtOneTenthWhenEveryErrorIsSmaller) {
-  const ParetoFront f = pareto_front({measured("a", 1.0, 3e-3), measured("b", 3.0, 3e-4)});
+  const std::vector<Row> rows = {measured("a", 1.0, 3e-3), measured("b", 3.0, 3e-4)};  // the front points into them
+  const ParetoFront f = pareto_front(rows);
   // 1e-1 and 1e-2: a, the cheaper; 1e-3: only b; 1e-4: nobody.
   ASSERT_EQ(f.points.size(), 3u);
   EXPECT_EQ(f.points[0].exponent, -1);
