@@ -136,7 +136,13 @@ std::string write_sensitivity(const Plan& p, const Collected& c, const fs::path&
   }
   auto line = [&](const std::vector<std::string>& v) {
     std::string l = " ";
-    for (size_t i = 0; i < v.size(); ++i) l += " " + (i ? std::string(w[i] - v[i].size(), ' ') + v[i] : v[i] + std::string(w[i] - v[i].size(), ' '));
+    for (size_t i = 0; i < v.size(); ++i) {
+      // The first column left-aligned, the others right-aligned.
+      l.push_back(' ');
+      if (i) l.append(w[i] - v[i].size(), ' ');
+      l.append(v[i]);
+      if (!i) l.append(w[i] - v[i].size(), ' ');
+    }
     out << l << "\n";
   };
   line(head);
