@@ -1,5 +1,7 @@
-# loopsim::core — the library. Layers (arrows point down): common → model → dynamics → solver;
-# parse/ and io/ on the side. Only parse/urdf.cpp sees urdfdom and tinyxml2.
+# loopsim::core — the library. Folders in layers, each including only those before it:
+#   common → model → dynamics → solver → io → parse → sim → loopsim (the umbrella header)
+# (io: output sinks and files; parse: URDF and scene readers; sim: Simulation, reactions, channels,
+# the K&C rig, load_scene). Only parse/urdf.cpp sees urdfdom and tinyxml2.
 # Above it: loopsim::render (render/, the frames and plots), then loopsim::app (app/, a scene run
 # to its outputs and summary.json), then the command line (tools/loopsim).
 add_library(loopsim_core
@@ -35,6 +37,7 @@ add_library(loopsim_core
   sim/reactions.cpp
   sim/kc_rig.cpp
   sim/load.cpp
+  loopsim/version.cpp
   io/csv_outputs.cpp
   io/reference_error.cpp
   io/files.cpp

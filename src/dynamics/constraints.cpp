@@ -4,7 +4,7 @@
 #include <limits>
 #include <numbers>
 
-#include "solver/numerics.hpp"
+#include "common/numerics.hpp"
 
 namespace loopsim {
 

@@ -16,7 +16,7 @@
 
 #include "model/model.hpp"
 #include "model/scene.hpp"
-#include "sim/simulation.hpp"
+#include "io/output_sink.hpp"
 
 namespace loopsim {
 

@@ -2,7 +2,7 @@
 # loopsim._core, assembled in build/python/loopsim/ (PYTHONPATH=build/python) and installed into
 # the prefix's Python site-packages. It links the same static libraries as the CLI, built as
 # position-independent code for that.
-pybind11_add_module(loopsim_python MODULE module.cpp)
+pybind11_add_module(loopsim_python MODULE NO_EXTRAS module.cpp)  # no LTO: the libraries it links are not LTO objects
 set_target_properties(loopsim_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/loopsim)
 target_link_libraries(loopsim_python PRIVATE loopsim::app)
 add_custom_command(TARGET loopsim_python POST_BUILD

@@ -27,10 +27,3 @@ std::unique_ptr<LoadedScene> load_scene(const std::string& scene_file, const std
 
 }  // namespace loopsim
 
-#include "loopsim/loopsim.hpp"
-
-namespace loopsim {
-
-const char* version() { return LOOPSIM_VERSION; }
-
-}  // namespace loopsim

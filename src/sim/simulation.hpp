@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "dynamics/effects.hpp"
+#include "io/output_sink.hpp"
 #include "model/model.hpp"
 #include "model/scene.hpp"
 #include "model/state.hpp"
@@ -22,30 +23,6 @@
 #include "solver/projection.hpp"
 
 namespace loopsim {
-
-// Receives the state at its own output times t = 0, P, 2P, ... (and the final time when P does not
-// divide the duration), interpolated between integration steps: P = period(), or the scene's
-// outputs.every when period() is 0. Frames have their own clock (render.fps), CSVs theirs.
-class OutputSink {
- public:
-  virtual ~OutputSink() = default;
-  virtual double period() const { return 0.0; }
-  // z: the effects' auxiliary states (Effects::aux_size(), often empty).
-  virtual void sample(double t, const VecX& q, const VecX& v, const VecX& z) = 0;
-  // A sink that needs the accelerations v̇ at its samples says so; the run then calls
-  // sample_with_accelerations with v̇ of the same interpolant the sample's state comes from (the
-  // derivative of the step's cubic Hermite, O(h³)), instead of the sink solving Eq. 23 again at
-  // every sample.
-  virtual bool uses_accelerations() const { return false; }
-  virtual void sample_with_accelerations(double t, const VecX& q, const VecX& v, const VecX& z, const VecX& /*vdot*/) {
-    sample(t, q, v, z);
-  }
-  // Writes out what the sink holds so far (a file sink batches its rows), checked (OutputError);
-  // run() calls it before it returns, so its files are whole to the time reached.
-  virtual void flush() {}
-  // Closes what the sink writes, checked (OutputError); sample() throws OutputError too.
-  virtual void close() {}
-};
 
 struct RunStats {
   double wall_time_s = 0.0, cpu_time_s = 0.0;

@@ -6,7 +6,7 @@
 #include <limits>
 
 #include "solver/assembly.hpp"
-#include "solver/numerics.hpp"
+#include "common/numerics.hpp"
 
 namespace loopsim {
 

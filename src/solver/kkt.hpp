@@ -23,7 +23,7 @@
 // which keeps Φ_q of full rank at regular poses — and Newton's iteration quadratic (at a solution
 // where Φ_q is rank-deficient it converges only linearly).
 //
-// Regularization, per row (solver/numerics.hpp): δ_r = θ · d_r with d_r = Σ_k (Φ_q)_rk² w_k the
+// Regularization, per row (common/numerics.hpp): δ_r = θ · d_r with d_r = Σ_k (Φ_q)_rk² w_k the
 // row's own diagonal in the metric w_k = min((M⁻¹)_kk, W⁻¹_kk), W = m_max·diag(I₃, L² I₃) per body:
 // the model's heaviest mass and characteristic length (assembly.hpp), the metric in which the
 // assembly and the rank analysis measure rows. So δ is unit-free and decided by geometry:

@@ -1,7 +1,7 @@
 #include "solver/projection.hpp"
 
 #include "solver/assembly.hpp"
-#include "solver/numerics.hpp"
+#include "common/numerics.hpp"
 
 namespace loopsim {
 

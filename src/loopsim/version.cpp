@@ -1,0 +1,7 @@
+#include "loopsim/loopsim.hpp"
+
+namespace loopsim {
+
+const char* version() { return LOOPSIM_VERSION; }
+
+}  // namespace loopsim
