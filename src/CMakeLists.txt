@@ -1,5 +1,7 @@
 # loopsim::core — the library. Layers (arrows point down): common → model → dynamics → solver;
-# parse/ and io/ on the side. Only parse/urdf.cpp sees urdfdom and tinyxml2.
+# parse/ and io/ on the side. Only parse/urdf.cpp sees urdfdom and tinyxml2. vehicle/ holds what
+# only vehicles use (tyres, steering and speed control, vehicle channels, ISO 7401, the K&C rig):
+# a directory of this library, beside dynamics/ and sim/, whose force elements register in
 # Above it: loopsim::render (render/, the frames and plots), then loopsim::app (app/, a scene run
 # to its outputs and summary.json), then the command line (tools/loopsim).
 add_library(loopsim_core
@@ -25,16 +27,16 @@ add_library(loopsim_core
   dynamics/spring_dampers.cpp
   dynamics/bump_stops.cpp
   dynamics/antiroll_bars.cpp
-  dynamics/tires.cpp
-  dynamics/vehicle_control.cpp
   solver/equilibrium.cpp
-  dynamics/tire_models.cpp
-  dynamics/iso7401.cpp
   sim/simulation.cpp
-  sim/vehicle_channels.cpp
   sim/reactions.cpp
-  sim/kc_rig.cpp
   sim/load.cpp
+  vehicle/tire_models.cpp
+  vehicle/tires.cpp
+  vehicle/vehicle_control.cpp
+  vehicle/iso7401.cpp
+  vehicle/vehicle_channels.cpp
+  vehicle/kc_rig.cpp
   io/csv_outputs.cpp
   io/reference_error.cpp
   io/files.cpp

@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "app/frame_writer.hpp"
-#include "dynamics/iso7401.hpp"
+#include "vehicle/iso7401.hpp"
 #include "io/csv_outputs.hpp"
 #include "io/files.hpp"
 #include "io/reference_error.hpp"
@@ -18,7 +18,7 @@
 #include "render/plot.hpp"
 #include "sim/reactions.hpp"
 #include "sim/simulation.hpp"
-#include "sim/vehicle_channels.hpp"
+#include "vehicle/vehicle_channels.hpp"
 #include "solver/mobility.hpp"
 
 namespace loopsim {

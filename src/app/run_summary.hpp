@@ -17,7 +17,7 @@
 #include <utility>
 #include <vector>
 
-#include "dynamics/iso7401.hpp"
+#include "vehicle/iso7401.hpp"
 #include "io/reference_error.hpp"
 #include "sim/simulation.hpp"
 

@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "dynamics/constraints.hpp"
-#include "dynamics/tires.hpp"
-#include "dynamics/vehicle_control.hpp"
+#include "vehicle/tires.hpp"
+#include "vehicle/vehicle_control.hpp"
 #include "model/model.hpp"
 #include "model/scene.hpp"
 

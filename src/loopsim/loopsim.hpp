@@ -17,7 +17,7 @@
 //                                       state, accelerations, multipliers, inputs between steps
 //   stages       dynamics/, solver/     free functions: kinematics, constraints, forces, KKT, projections
 //   outputs      io/csv_outputs.hpp     CSV sinks; sim/reactions.hpp joint reactions;
-//                sim/vehicle_channels.hpp vehicle channels; io/model_report.hpp the `check` report
+//                vehicle/vehicle_channels.hpp vehicle channels; io/model_report.hpp the `check` report
 //   errors       common/error.hpp       InputError (FILE:LINE: error: ...), OutputError
 #pragma once
 
@@ -35,7 +35,7 @@
 #include "sim/load.hpp"
 #include "sim/reactions.hpp"
 #include "sim/simulation.hpp"
-#include "sim/vehicle_channels.hpp"
+#include "vehicle/vehicle_channels.hpp"
 #include "solver/mobility.hpp"
 
 namespace loopsim {

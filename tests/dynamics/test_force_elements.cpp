@@ -18,7 +18,7 @@
 #include "dynamics/effects.hpp"
 #include "dynamics/force_elements.hpp"
 #include "dynamics/kinematics.hpp"
-#include "dynamics/tires.hpp"
+#include "vehicle/tires.hpp"
 #include "solver/equilibrium.hpp"
 #include "solver/perturbation.hpp"
 #include "test_util.hpp"

@@ -10,8 +10,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "dynamics/iso7401.hpp"
-#include "dynamics/tire_models.hpp"
+#include "vehicle/iso7401.hpp"
+#include "vehicle/tire_models.hpp"
 
 namespace loopsim {
 namespace {

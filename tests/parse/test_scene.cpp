@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "dynamics/vehicle_control.hpp"
+#include "vehicle/vehicle_control.hpp"
 #include "parse/scene_yaml.hpp"
 #include "test_util.hpp"
 

@@ -11,7 +11,7 @@
 #include "dynamics/effects.hpp"
 #include "parse/scene_yaml.hpp"
 #include "sim/simulation.hpp"
-#include "sim/vehicle_channels.hpp"
+#include "vehicle/vehicle_channels.hpp"
 #include "test_util.hpp"
 
 namespace loopsim {

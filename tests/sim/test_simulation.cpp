@@ -14,7 +14,7 @@
 #include "dynamics/constraints.hpp"
 #include "dynamics/kinematics.hpp"
 #include "dynamics/effects.hpp"
-#include "dynamics/vehicle_control.hpp"
+#include "vehicle/vehicle_control.hpp"
 #include "sim/simulation.hpp"
 #include "solver/assembly.hpp"
 #include "solver/perturbation.hpp"

@@ -8,7 +8,7 @@
 #include <cmath>
 
 #include "parse/urdf.hpp"
-#include "sim/kc_rig.hpp"
+#include "vehicle/kc_rig.hpp"
 #include "test_util.hpp"
 
 namespace loopsim {

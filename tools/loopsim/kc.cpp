@@ -1,5 +1,5 @@
 // loopsim kc MODEL.urdf --axle front|rear [--events parallel,roll,steer] [--out DIR] ...
-// The kinematics-and-compliance rig (sim/kc_rig.hpp) on one axle: prints the figures at the
+// The kinematics-and-compliance rig (vehicle/kc_rig.hpp) on one axle: prints the figures at the
 // design position; with --out writes kc_AXLE_EVENT.csv per event, kc_AXLE.png (the channels
 // against travel, roll and rack, in the layout of a K&C report) and kc_AXLE.json.
 #include <algorithm>
@@ -15,7 +15,7 @@
 #include "io/files.hpp"
 #include "render/plot.hpp"
 #include "render/png_io.hpp"
-#include "sim/kc_rig.hpp"
+#include "vehicle/kc_rig.hpp"
 
 namespace loopsim::cli {
 

@@ -1,4 +1,4 @@
-#include "dynamics/tire_models.hpp"
+#include "vehicle/tire_models.hpp"
 
 #include <algorithm>
 #include <cmath>

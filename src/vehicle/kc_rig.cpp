@@ -1,4 +1,4 @@
-#include "sim/kc_rig.hpp"
+#include "vehicle/kc_rig.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "sim/vehicle_channels.hpp"
+#include "vehicle/vehicle_channels.hpp"
 
 #include <algorithm>
 #include <cmath>

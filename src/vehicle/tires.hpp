@@ -35,7 +35,7 @@
 #include <string>
 #include <vector>
 
-#include "dynamics/tire_models.hpp"
+#include "vehicle/tire_models.hpp"
 #include "model/model.hpp"
 #include "model/scene.hpp"
 

@@ -1,4 +1,4 @@
-#include "dynamics/tires.hpp"
+#include "vehicle/tires.hpp"
 
 #include <algorithm>
 #include <cmath>

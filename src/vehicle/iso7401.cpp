@@ -1,4 +1,4 @@
-#include "dynamics/iso7401.hpp"
+#include "vehicle/iso7401.hpp"
 
 #include <algorithm>
 #include <cmath>

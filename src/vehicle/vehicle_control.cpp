@@ -1,4 +1,4 @@
-#include "dynamics/vehicle_control.hpp"
+#include "vehicle/vehicle_control.hpp"
 
 #include <algorithm>
 #include <cmath>
