@@ -27,6 +27,7 @@ add_library(loopsim_core
   dynamics/spring_dampers.cpp
   dynamics/bump_stops.cpp
   dynamics/antiroll_bars.cpp
+  dynamics/force_element_table.cpp
   solver/equilibrium.cpp
   sim/simulation.cpp
   sim/reactions.cpp

@@ -1,5 +1,8 @@
 #include "dynamics/body_points.hpp"
+#include "dynamics/effects.hpp"
+#include "dynamics/force_element.hpp"
 #include "dynamics/force_elements.hpp"
+#include "dynamics/kinematics.hpp"
 
 namespace loopsim {
 
@@ -55,6 +58,32 @@ double antiroll_potential(const Model& model, const std::vector<double>& offsets
     V += 0.5 * model.antiroll_bars[k].stiffness * delta * delta;
   }
   return V;
+}
+
+namespace {
+// The model's <antiroll_bar>s (`antiroll`), each with its h_L − h_R at the file's zero pose.
+class AntiRollBars final : public ForceElement {
+ public:
+  bool listed_by_default(std::string_view, const Model& model) const override { return !model.antiroll_bars.empty(); }
+  void make(std::string_view, const Model& model, const Scene&, Effects& e) const override {
+    e.antiroll = true;
+    const VecX q0 = forward_kinematics(model, {});
+    for (const AntiRollBar& bar : model.antiroll_bars) e.antiroll_offsets.push_back(antiroll_height_difference(bar, q0));
+  }
+  bool active(const Effects& e) const override { return e.antiroll; }
+  void add_forces(const Model& model, const Effects& e, double, const VecX& q, const VecX&, const VecX&, VecX& Q) const override {
+    add_antiroll_forces(model, e.antiroll_offsets, q, Q);
+  }
+  bool conservative(const Effects&) const override { return true; }
+  double potential(const Model& model, const Effects& e, const VecX& q) const override {
+    return antiroll_potential(model, e.antiroll_offsets, q);
+  }
+};
+}  // namespace
+
+const ForceElement& antiroll_bar_element() {
+  static const AntiRollBars element;
+  return element;
 }
 
 }  // namespace loopsim

@@ -1,6 +1,8 @@
 #include <cmath>
 
 #include "dynamics/body_points.hpp"
+#include "dynamics/effects.hpp"
+#include "dynamics/force_element.hpp"
 #include "dynamics/force_elements.hpp"
 
 namespace loopsim {
@@ -48,6 +50,26 @@ double bump_stop_potential(const Model& model, const VecX& q) {
     if (e != 0.0) V += energy(b, e);
   }
   return V;
+}
+
+namespace {
+// The model's <bump_stop>s (`bumpstops`).
+class BumpStops final : public ForceElement {
+ public:
+  bool listed_by_default(std::string_view, const Model& model) const override { return !model.bump_stops.empty(); }
+  void make(std::string_view, const Model&, const Scene&, Effects& e) const override { e.bumpstops = true; }
+  bool active(const Effects& e) const override { return e.bumpstops; }
+  void add_forces(const Model& model, const Effects&, double, const VecX& q, const VecX&, const VecX&, VecX& Q) const override {
+    add_bump_stop_forces(model, q, Q);
+  }
+  bool conservative(const Effects&) const override { return true; }
+  double potential(const Model& model, const Effects&, const VecX& q) const override { return bump_stop_potential(model, q); }
+};
+}  // namespace
+
+const ForceElement& bump_stop_element() {
+  static const BumpStops element;
+  return element;
 }
 
 }  // namespace loopsim

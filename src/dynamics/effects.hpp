@@ -1,5 +1,6 @@
 // Effects: the forces a scene asks for, resolved against the model once (DESIGN.md §5). An effect
-// the scene does not name is not in this record at all: nothing is looped over or tested for it.
+// the scene does not name is not in this record at all: its part stays empty and its element
+// (force_element.hpp) is skipped after one test. The fields are each element's resolved part.
 //
 // Equations of motion in the Cartesian coordinates (README "Conventions"), per body
 //   m ṙ̇ = f,     J' ω̇' + ω' × J' ω' = n',
@@ -46,14 +47,16 @@ struct Effects {
   std::optional<AeroDrag> aero;  // aero
 
   // Auxiliary states integrated beside (q, v): the speed controller's integral (z(0) when there
-  // is one), then the tyres' relaxed slip angles (TireUnit::relaxation_state).
-  int aux_size() const { return (speed_control ? 1 : 0) + (tires ? tires->relaxation_states : 0); }
-  // Energy is conserved when only gravity and (bump-stop, anti-roll) springs act.
-  bool conservative() const {
-    return !dampers && !joint_damping && loads.empty() && !tires && !steering && !speed_control && !aero;
-  }
+  // is one), then the tyres' relaxed slip angles (TireUnit::relaxation_state). The sum over the
+  // active force elements (force_element.hpp).
+  int aux_size() const;
+  // Energy is conserved when only gravity and (spring, bump-stop, anti-roll) springs act: when
+  // every active force element is conservative.
+  bool conservative() const;
 };
 
+// Each registered element the scene lists resolved into the record, in the table's order
+// (force_element_table(); its rows without a name, the scene loads and the drivers' motion, always).
 // Throws InputError at the scene line for a load on an unknown joint or one without a coordinate,
 // and for an effect named without what it needs (steering without a `steering` block, ...).
 Effects make_effects(const Model& model, const Scene& scene);

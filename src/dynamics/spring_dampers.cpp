@@ -1,4 +1,6 @@
 #include "dynamics/body_points.hpp"
+#include "dynamics/effects.hpp"
+#include "dynamics/force_element.hpp"
 #include "dynamics/force_elements.hpp"
 
 namespace loopsim {
@@ -30,6 +32,29 @@ double spring_potential(const Model& model, const VecX& q) {
     V += sd.spring_law.empty() ? 0.5 * sd.stiffness * e * e : sd.spring_law.integral(e);
   }
   return V;
+}
+
+namespace {
+// The model's spring-dampers, one element answering to two effect names: `springs` (their
+// stiffness) and `dampers` (their damping), summed into one tension per spring-damper.
+class SpringDampers final : public ForceElement {
+ public:
+  bool listed_by_default(std::string_view, const Model& model) const override { return !model.spring_dampers.empty(); }
+  void make(std::string_view name, const Model&, const Scene&, Effects& e) const override {
+    (name == "springs" ? e.springs : e.dampers) = true;
+  }
+  bool active(const Effects& e) const override { return e.springs || e.dampers; }
+  void add_forces(const Model& model, const Effects& e, double, const VecX& q, const VecX& v, const VecX&, VecX& Q) const override {
+    add_spring_damper_forces(model, e.springs, e.dampers, q, v, Q);
+  }
+  bool conservative(const Effects& e) const override { return !e.dampers; }
+  double potential(const Model& model, const Effects& e, const VecX& q) const override { return e.springs ? spring_potential(model, q) : 0.0; }
+};
+}  // namespace
+
+const ForceElement& spring_damper_element() {
+  static const SpringDampers element;
+  return element;
 }
 
 }  // namespace loopsim

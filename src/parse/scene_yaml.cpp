@@ -8,6 +8,7 @@
 #include "parse/scene_yaml.hpp"
 
 #include "common/text.hpp"
+#include "dynamics/force_element.hpp"
 #include "io/files.hpp"
 #include "parse/yaml_document.hpp"
 
@@ -855,9 +856,14 @@ class Reader {
 }  // namespace
 
 const std::vector<std::string>& known_effects() {
-  // Only what is implemented: an effect that is accepted must compute something.
-  static const std::vector<std::string> effects = {"gravity",  "springs",  "dampers",       "joint_damping", "antiroll",
-                                                   "bumpstops", "tires",   "steering",      "speed_control", "aero"};
+  // The registered force elements' names (dynamics/force_element_table.cpp), in its order: only
+  // what is implemented, so an effect that is accepted computes something.
+  static const std::vector<std::string> effects = [] {
+    std::vector<std::string> names;
+    for (const ForceElementEntry& row : force_element_table())
+      if (!row.name.empty()) names.emplace_back(row.name);
+    return names;
+  }();
   return effects;
 }
 

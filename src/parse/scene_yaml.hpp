@@ -13,7 +13,8 @@
 
 namespace loopsim {
 
-// Effects a scene may list (the vehicle issues add more).
+// Effects a scene may list: the names of the registered force elements, in their table's order
+// (dynamics/force_element.hpp).
 const std::vector<std::string>& known_effects();
 
 // overrides: "dotted.key=value" (e.g. "solver.tolerance=1e-6"), applied before validation.

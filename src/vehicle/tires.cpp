@@ -5,6 +5,8 @@
 #include <stdexcept>
 
 #include "dynamics/body_points.hpp"
+#include "dynamics/effects.hpp"
+#include "dynamics/force_element.hpp"
 #include "dynamics/kinematics.hpp"
 
 namespace loopsim {
@@ -272,6 +274,36 @@ double tire_potential(const Model& model, const TireSet& set, const VecX& q) {
     if (c.in_contact) V += 0.5 * set.units[k].vertical_stiffness * c.deflection * c.deflection;
   }
   return V;
+}
+
+namespace {
+// Every <tire> of the model (`tires`) with the scene's law; the speed controller's drive on the
+// driven ones. Auxiliary states: the relaxed slip angles, the last entries of z.
+class Tires final : public ForceElement {
+ public:
+  bool listed_by_default(std::string_view, const Model& model) const override { return !model.tires.empty(); }
+  void make(std::string_view, const Model& model, const Scene& scene, Effects& e) const override {
+    if (model.tires.empty()) throw InputError(scene.effects_where, "effect 'tires' is named but " + model.file + " has no <tire>");
+    e.tires = make_tire_set(model, scene.tires);
+  }
+  bool active(const Effects& e) const override { return e.tires.has_value(); }
+  void add_forces(const Model& model, const Effects& e, double t, const VecX& q, const VecX& v, const VecX& z, VecX& Q) const override {
+    static const std::vector<char> none;
+    const SpeedController* c = e.speed_control ? &*e.speed_control : nullptr;
+    add_tire_forces(model, *e.tires, t, q, v, z, c ? drive_per_driven_tire(*c, q, v, z) : 0.0, c ? c->driven_mask : none, Q);
+  }
+  bool conservative(const Effects&) const override { return false; }
+  double potential(const Model& model, const Effects& e, const VecX& q) const override { return tire_potential(model, *e.tires, q); }
+  int aux_size(const Effects& e) const override { return e.tires->relaxation_states; }
+  void aux_derivative(const Effects& e, const VecX& q, const VecX& v, const VecX& z, VecX& zdot) const override {
+    if (e.tires->relaxation_states > 0) tire_relaxation_derivative(*e.tires, q, v, z, zdot);
+  }
+};
+}  // namespace
+
+const ForceElement& tire_element() {
+  static const Tires element;
+  return element;
 }
 
 }  // namespace loopsim
