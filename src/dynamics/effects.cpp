@@ -78,6 +78,7 @@ class SceneLoads final : public ForceElement {
     for (const JointLoad& l : e.loads)
       for (const auto& row : l.table) t.push_back(row.first);
   }
+  void make_static(Effects& e) const override { e.loads.clear(); }
 };
 
 // <dynamics damping> of the joints with a coordinate: −c q̇_j along it.
@@ -97,6 +98,10 @@ class JointDamping final : public ForceElement {
     for (int j : e.damped_joints) add_joint_force(model, j, q, -model.joints[j].damping * joint_coordinate_rates(model, j, q, v, nan).rate, Q);
   }
   bool conservative(const Effects& e) const override { return !e.joint_damping; }
+  void make_static(Effects& e) const override {
+    e.joint_damping = false;
+    e.damped_joints.clear();
+  }
 };
 
 // The drivers' prescribed motion (steering's profile, the scene's `drivers`, zero for the others):

@@ -24,7 +24,7 @@
 //
 // Adding a force element (say <rotary_damper>): write rotary_dampers.cpp with a class derived from
 // ForceElement (listed_by_default if the model's elements should act when the scene omits
-// `effects`, make, active, add_forces, conservative and potential) and a function returning its one
+// `effects`, make, active, add_forces, conservative and potential, make_static if it needs motion) and a function returning its one
 // instance; add a row {"rotary_dampers", rotary_damper_element(), order} and the function's
 // declaration to force_element_table.cpp; add the field make() sets to Effects (effects.hpp); add
 // the .cpp to src/CMakeLists.txt. The scene reader then knows the name, its error messages list it,
@@ -66,6 +66,9 @@ class ForceElement {
   virtual void aux_derivative(const Effects&, const VecX& /*q*/, const VecX& /*v*/, const VecX& /*z*/, VecX& /*zdot*/) const {}
   // Times where an input table of the element has a corner (appended; sorted by the caller).
   virtual void add_time_breakpoints(const Effects&, std::vector<double>& /*t*/) const {}
+  // For the static equilibrium (static_effects): switch off in e what needs motion or time (a
+  // damping, a controller, a load); what acts at rest (a spring, gravity) stays, the default.
+  virtual void make_static(Effects&) const {}
 };
 
 struct ForceElementEntry {

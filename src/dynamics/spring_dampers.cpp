@@ -48,6 +48,7 @@ class SpringDampers final : public ForceElement {
     add_spring_damper_forces(model, e.springs, e.dampers, q, v, Q);
   }
   bool conservative(const Effects& e) const override { return !e.dampers; }
+  void make_static(Effects& e) const override { e.dampers = false; }
   double potential(const Model& model, const Effects& e, const VecX& q) const override { return e.springs ? spring_potential(model, q) : 0.0; }
 };
 }  // namespace

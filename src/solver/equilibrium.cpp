@@ -4,18 +4,14 @@
 #include <cmath>
 
 #include "dynamics/constraints.hpp"
+#include "dynamics/force_element.hpp"
 #include "model/state.hpp"
 
 namespace loopsim {
 
 Effects static_effects(const Effects& effects) {
   Effects e = effects;
-  e.dampers = false;
-  e.joint_damping = false;
-  e.damped_joints.clear();
-  e.loads.clear();
-  e.speed_control.reset();
-  e.aero.reset();
+  for (const ForceElement* el : force_elements_in_order()) el->make_static(e);
   return e;
 }
 

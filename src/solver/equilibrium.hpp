@@ -53,8 +53,9 @@ struct EquilibriumResult {
 EquilibriumResult solve_equilibrium(const Model& model, const Effects& effects, VecX& q, const std::vector<HeldScalar>& held,
                                     const EquilibriumOptions& options);
 
-// The effects with everything that needs motion or time switched off: dampers, joint damping,
-// speed control, aero and loads (the tyres keep their vertical springs; at rest they have no slip).
+// The effects with everything that needs motion or time switched off (ForceElement::make_static):
+// dampers, joint damping, speed control, aero and loads (the tyres keep their vertical springs; at
+// rest they have no slip).
 Effects static_effects(const Effects& effects);
 
 }  // namespace loopsim

@@ -192,6 +192,7 @@ class SpeedControl final : public ForceElement {
   void aux_derivative(const Effects& e, const VecX& q, const VecX& v, const VecX&, VecX& zdot) const override {
     zdot(0) = e.speed_control->error(q, v);
   }
+  void make_static(Effects& e) const override { e.speed_control.reset(); }
 };
 
 // `aero`: drag −½ ρ c_dA |V| V at the chassis COM.
@@ -209,6 +210,7 @@ class Aero final : public ForceElement {
     add_world_force(q, Q, b, body_position(q, b), -e.aero->coefficient * V.norm() * V);
   }
   bool conservative(const Effects&) const override { return false; }
+  void make_static(Effects& e) const override { e.aero.reset(); }
 };
 }  // namespace
 
