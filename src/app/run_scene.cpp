@@ -10,7 +10,6 @@
 #include <sstream>
 
 #include "app/frame_writer.hpp"
-#include "vehicle/iso7401.hpp"
 #include "io/csv_outputs.hpp"
 #include "io/files.hpp"
 #include "io/reference_error.hpp"
@@ -18,8 +17,9 @@
 #include "render/plot.hpp"
 #include "sim/reactions.hpp"
 #include "sim/simulation.hpp"
-#include "vehicle/vehicle_channels.hpp"
 #include "solver/mobility.hpp"
+#include "vehicle/iso7401.hpp"
+#include "vehicle/vehicle_channels.hpp"
 
 namespace loopsim {
 

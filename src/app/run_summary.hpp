@@ -17,9 +17,9 @@
 #include <utility>
 #include <vector>
 
-#include "vehicle/iso7401.hpp"
 #include "io/reference_error.hpp"
 #include "sim/simulation.hpp"
+#include "vehicle/iso7401.hpp"
 
 namespace loopsim {
 

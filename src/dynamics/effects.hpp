@@ -15,10 +15,10 @@
 #include <vector>
 
 #include "dynamics/constraints.hpp"
-#include "vehicle/tires.hpp"
-#include "vehicle/vehicle_control.hpp"
 #include "model/model.hpp"
 #include "model/scene.hpp"
+#include "vehicle/tires.hpp"
+#include "vehicle/vehicle_control.hpp"
 
 namespace loopsim {
 

@@ -35,8 +35,8 @@
 #include "sim/load.hpp"
 #include "sim/reactions.hpp"
 #include "sim/simulation.hpp"
-#include "vehicle/vehicle_channels.hpp"
 #include "solver/mobility.hpp"
+#include "vehicle/vehicle_channels.hpp"
 
 namespace loopsim {
 

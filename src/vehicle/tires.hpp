@@ -35,9 +35,9 @@
 #include <string>
 #include <vector>
 
-#include "vehicle/tire_models.hpp"
 #include "model/model.hpp"
 #include "model/scene.hpp"
+#include "vehicle/tire_models.hpp"
 
 namespace loopsim {
 

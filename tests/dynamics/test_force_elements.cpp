@@ -18,10 +18,10 @@
 #include "dynamics/effects.hpp"
 #include "dynamics/force_elements.hpp"
 #include "dynamics/kinematics.hpp"
-#include "vehicle/tires.hpp"
 #include "solver/equilibrium.hpp"
 #include "solver/perturbation.hpp"
 #include "test_util.hpp"
+#include "vehicle/tires.hpp"
 
 namespace loopsim {
 namespace {

@@ -6,9 +6,9 @@
 
 #include <cmath>
 
-#include "vehicle/vehicle_control.hpp"
 #include "parse/scene_yaml.hpp"
 #include "test_util.hpp"
+#include "vehicle/vehicle_control.hpp"
 
 namespace loopsim {
 namespace {

@@ -11,8 +11,8 @@
 #include "dynamics/effects.hpp"
 #include "parse/scene_yaml.hpp"
 #include "sim/simulation.hpp"
-#include "vehicle/vehicle_channels.hpp"
 #include "test_util.hpp"
+#include "vehicle/vehicle_channels.hpp"
 
 namespace loopsim {
 namespace {

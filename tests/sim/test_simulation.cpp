@@ -12,15 +12,15 @@
 #include <iostream>
 
 #include "dynamics/constraints.hpp"
-#include "dynamics/kinematics.hpp"
 #include "dynamics/effects.hpp"
-#include "vehicle/vehicle_control.hpp"
+#include "dynamics/kinematics.hpp"
 #include "sim/simulation.hpp"
 #include "solver/assembly.hpp"
+#include "solver/mobility.hpp"
 #include "solver/perturbation.hpp"
 #include "solver/projection.hpp"
-#include "solver/mobility.hpp"
 #include "test_util.hpp"
+#include "vehicle/vehicle_control.hpp"
 
 namespace loopsim {
 namespace {

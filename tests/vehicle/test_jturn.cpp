@@ -19,18 +19,18 @@
 #include "dynamics/constraints.hpp"
 #include "dynamics/effects.hpp"
 #include "dynamics/kinematics.hpp"
-#include "vehicle/tires.hpp"
-#include "vehicle/vehicle_control.hpp"
 #include "model/state.hpp"
 #include "parse/scene_yaml.hpp"
 #include "parse/urdf.hpp"
-#include "vehicle/kc_rig.hpp"
 #include "sim/simulation.hpp"
-#include "vehicle/vehicle_channels.hpp"
 #include "solver/assembly.hpp"
 #include "solver/dynamics.hpp"
 #include "solver/equilibrium.hpp"
 #include "test_util.hpp"
+#include "vehicle/kc_rig.hpp"
+#include "vehicle/tires.hpp"
+#include "vehicle/vehicle_channels.hpp"
+#include "vehicle/vehicle_control.hpp"
 
 namespace loopsim {
 namespace {

@@ -8,8 +8,8 @@
 #include <cmath>
 
 #include "parse/urdf.hpp"
-#include "vehicle/kc_rig.hpp"
 #include "test_util.hpp"
+#include "vehicle/kc_rig.hpp"
 
 namespace loopsim {
 namespace {
