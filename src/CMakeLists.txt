@@ -1,7 +1,11 @@
 # loopsim::core — the library. Folders in layers, each including only those before it:
 #   common → model → dynamics → solver → io → parse → sim → loopsim (the umbrella header)
-# (io: output sinks and files; parse: URDF and scene readers; sim: Simulation, reactions, channels,
-# the K&C rig, load_scene). Only parse/urdf.cpp sees urdfdom and tinyxml2.
+# (io: output sinks and files; parse: URDF and scene readers; sim: Simulation, reactions,
+# load_scene). vehicle/ holds what only vehicles use (tyres and their laws, steering and speed
+# control, vehicle channels, ISO 7401, the K&C rig); its force elements register in dynamics/'s
+# table and Effects holds their data, so vehicle/ and dynamics/ include each other, and its
+# channels and rig sit on sim/ — the one exception to the order above.
+# Only parse/urdf.cpp sees urdfdom and tinyxml2.
 # Above it: loopsim::render (render/, the frames and plots), then loopsim::app (app/, a scene run
 # to its outputs and summary.json), then the command line (tools/loopsim).
 add_library(loopsim_core
@@ -27,17 +31,18 @@ add_library(loopsim_core
   dynamics/spring_dampers.cpp
   dynamics/bump_stops.cpp
   dynamics/antiroll_bars.cpp
-  dynamics/tires.cpp
-  dynamics/vehicle_control.cpp
+  dynamics/force_element_table.cpp
   solver/equilibrium.cpp
-  dynamics/tire_models.cpp
-  dynamics/iso7401.cpp
   sim/simulation.cpp
-  sim/vehicle_channels.cpp
   sim/reactions.cpp
-  sim/kc_rig.cpp
   sim/load.cpp
   loopsim/version.cpp
+  vehicle/tire_models.cpp
+  vehicle/tires.cpp
+  vehicle/vehicle_control.cpp
+  vehicle/iso7401.cpp
+  vehicle/vehicle_channels.cpp
+  vehicle/kc_rig.cpp
   io/csv_outputs.cpp
   io/reference_error.cpp
   io/files.cpp

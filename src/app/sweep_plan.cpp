@@ -18,7 +18,7 @@
 #include "parse/scene_yaml.hpp"
 #include "parse/urdf.hpp"
 #include "sim/load.hpp"
-#include "sim/vehicle_channels.hpp"
+#include "vehicle/vehicle_channels.hpp"
 
 namespace loopsim::sweep {
 

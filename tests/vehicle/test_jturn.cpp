@@ -19,18 +19,18 @@
 #include "dynamics/constraints.hpp"
 #include "dynamics/effects.hpp"
 #include "dynamics/kinematics.hpp"
-#include "dynamics/tires.hpp"
-#include "dynamics/vehicle_control.hpp"
 #include "model/state.hpp"
 #include "parse/scene_yaml.hpp"
 #include "parse/urdf.hpp"
-#include "sim/kc_rig.hpp"
 #include "sim/simulation.hpp"
-#include "sim/vehicle_channels.hpp"
 #include "solver/assembly.hpp"
 #include "solver/dynamics.hpp"
 #include "solver/equilibrium.hpp"
 #include "test_util.hpp"
+#include "vehicle/kc_rig.hpp"
+#include "vehicle/tires.hpp"
+#include "vehicle/vehicle_channels.hpp"
+#include "vehicle/vehicle_control.hpp"
 
 namespace loopsim {
 namespace {
@@ -772,7 +772,7 @@ TEST(JTurn, BrakeTorqueDeceleratesTheCarThroughTheWheelInertia) {
   EXPECT_NEAR(a, expected, 0.01 * std::abs(expected));
 }
 
-// The J-turn's steady state against the K&C rig (sim/kc_rig.hpp), axle by axle. The rig clamps the
+// The J-turn's steady state against the K&C rig (vehicle/kc_rig.hpp), axle by axle. The rig clamps the
 // chassis, sets its pads to the J-turn's wheel travels and its rack to the J-turn's, and finds the
 // pose by its own static solve; the J-turn's loads on every other body — the tyres' forces and
 // moments, gravity with the inertial forces −m a, −J ω̇ − ω × Jω of its accelerations (from the

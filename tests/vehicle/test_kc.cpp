@@ -1,4 +1,4 @@
-// The K&C rig (sim/kc_rig.hpp) on the 18-body vehicle, against the figures that
+// The K&C rig (vehicle/kc_rig.hpp) on the 18-body vehicle, against the figures that
 // ../shared/vehicle/vehicle-data.md §4, §6 derives from the hardpoints (quoted here, with the
 // number of digits the data gives: the tolerance is half a unit of its last digit unless a comment
 // says otherwise), and against the rig's own physics: a force measured through the pads'
@@ -8,8 +8,8 @@
 #include <cmath>
 
 #include "parse/urdf.hpp"
-#include "sim/kc_rig.hpp"
 #include "test_util.hpp"
+#include "vehicle/kc_rig.hpp"
 
 namespace loopsim {
 namespace {
