@@ -137,3 +137,25 @@ def test_examples_run_from_their_folder(script, args, tmp_path):
         assert abs(rate) < 1e-4, p.stdout
     else:
         assert "yaw rate" in p.stdout
+
+
+def _readme_block(language):
+    text = (MODELS.parent / "README.md").read_text()
+    start = text.index("## loopsim as a library")
+    fence = "```" + language + "\n"
+    at = text.index(fence, start) + len(fence)
+    return text[at:text.index("```", at)]
+
+
+def test_readme_python_block_runs_from_the_repository_root():
+    p = subprocess.run([sys.executable, "-c", _readme_block("python")], cwd=MODELS.parent, capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    t, angle = map(float, lines[0].split()[:2])
+    assert t == 4.0 and abs(angle - 0.192573) < 1e-5  # where 50 theta = 9.81 cos(theta)
+    assert lines[1] == "1"
+
+
+def test_readme_cpp_block_is_the_program_the_install_test_builds():
+    assert _readme_block("cpp") == (MODELS.parent / "tests/install/project/main.cpp").read_text()
