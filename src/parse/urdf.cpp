@@ -483,6 +483,8 @@ class Reader {
   // (a character reference such as &#233; becomes one Latin-1 byte, a bare '&' is read differently), so
   // the raw file could give urdfdom names this reader never saw (tests/fuzz/fuzz_urdf found the
   // crash). The printed form has only the five predefined entities and UTF-8, read alike by both.
+  static constexpr const char* kUnnamedMaterial = "loopsim: unnamed material at line ";
+
   std::string for_urdfdom(const std::string& xml) const {
     std::set<std::string> names;
     for (const XMLElement* e : second_parent_) names.insert(e->Attribute("name"));
@@ -494,6 +496,16 @@ class Reader {
       if (const char* n = e->Attribute("name"); n && names.count(n)) robot->DeleteChild(e);
       e = next;
     }
+    // A <visual>'s <material> without a name: the URDF spec asks for one and urdfdom drops the
+    // whole <visual> without it, while Drake (its four-bar example, for one) reads the color. It is
+    // given a name here that read_standard recognises and clears, and a warning.
+    for (XMLElement* link = robot->FirstChildElement("link"); link; link = link->NextSiblingElement("link"))
+      for (XMLElement* v = link->FirstChildElement("visual"); v; v = v->NextSiblingElement("visual"))
+        if (XMLElement* m = v->FirstChildElement("material"); m && !m->Attribute("name")) {
+          m->SetAttribute("name", (kUnnamedMaterial + std::to_string(m->GetLineNum())).c_str());
+          diag_.warn(at(m), "link '" + std::string(link->Attribute("name") ? link->Attribute("name") : "") +
+                                "': a <material> without a name (URDF requires one); its color is used, as Drake reads it");
+        }
     tinyxml2::XMLPrinter printer;
     doc.Print(&printer);
     return printer.CStr();
@@ -629,7 +641,7 @@ class Reader {
           vs.geometry = geometry(v->geometry, k < mesh_lines.size() ? mesh_lines[k] : lx.element->GetLineNum(), name);
           if constexpr (requires { v->material; }) {
             if (v->material) {
-              vs.material.name = v->material->name;
+              vs.material.name = v->material->name.rfind(kUnnamedMaterial, 0) == 0 ? std::string() : v->material->name;
               const auto& c = v->material->color;
               vs.material.rgba = {c.r, c.g, c.b, c.a};
               vs.material.has_color = true;
@@ -641,14 +653,14 @@ class Reader {
       };
       visuals(link->visual_array, lx.visual_mesh_lines, ls.visuals);
       visuals(link->collision_array, lx.collision_mesh_lines, ls.collisions);
-      // urdfdom drops a <visual> it cannot read (a <material> without a name, for one) with only a
+      // urdfdom drops a <visual> it cannot read (a <geometry> without a shape, for one) with only a
       // console message: it is nothing to simulate, but a user sees an empty picture. Say so.
       if (link->visual_array.size() < lx.visual_mesh_lines.size())
         diag_.warn(at(lx.element), "link '" + name + "': " +
                                        std::to_string(lx.visual_mesh_lines.size() - link->visual_array.size()) + " of " +
                                        std::to_string(lx.visual_mesh_lines.size()) +
                                        " <visual> elements were not read by urdfdom and are not drawn (urdfdom refuses, "
-                                       "for one, a <material> without a name)");
+                                       "for one, a <geometry> without a shape)");
       spec.links.push_back(std::move(ls));
     }
 

@@ -57,20 +57,45 @@ void expect_closure(const std::string& closure, JointType type, const std::strin
 // frames were empty. The link's line gets a warning naming how many visuals were lost; a named
 // material is read as before.
 TEST(UrdfSpellings, AVisualUrdfdomDropsIsAWarningAtItsLink) {
-  const auto link = [](const std::string& material) {
+  const auto link = [](const std::string& visual) {
     return "  <link name=\"arm\"><inertial><mass value=\"1\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" "
-           "iyz=\"0\" izz=\"1\"/></inertial>\n    <visual><geometry><box size=\"1 1 1\"/></geometry>" +
-           material + "</visual></link>\n";
+           "iyz=\"0\" izz=\"1\"/></inertial>\n    <visual><geometry><box size=\"1 1 1\"/></geometry></visual>\n    " +
+           visual + "</link>\n";
   };
-  Diagnostics lost, kept;
-  const RobotSpec a = parse(test::robot(link("<material><color rgba=\"1 0 0 1\"/></material>")), lost);
-  const RobotSpec b = parse(test::robot(link("<material name=\"red\"><color rgba=\"1 0 0 1\"/></material>")), kept);
+  Diagnostics lost;
+  const std::string xml = test::robot(link("<visual><geometry></geometry></visual>"));
+  const RobotSpec a = parse(xml, lost);
   ASSERT_EQ(lost.warnings.size(), 1u);
-  EXPECT_NE(lost.warnings[0].str().find("link 'arm': 1 of 1 <visual> elements were not read"), std::string::npos)
+  EXPECT_EQ(lost.warnings[0].where.line, test::line_of(xml, "<link name=\"arm\""));
+  EXPECT_NE(lost.warnings[0].str().find("link 'arm': 1 of 2 <visual> elements were not read"), std::string::npos)
       << lost.warnings[0].str();
-  EXPECT_TRUE(kept.warnings.empty()) << kept.warnings.front().str();
-  ASSERT_EQ(b.links.size(), 1u);
-  EXPECT_EQ(b.links[0].visuals.size(), 1u);
+  EXPECT_EQ(a.links[0].visuals.size(), 1u);
+}
+
+// Drake's four-bar (and other Drake files) give a <visual> a <material> with a color and no name.
+// The URDF spec asks for a name and urdfdom drops the whole <visual> without one; loopsim reads the
+// color as Drake does, with a warning at the material.
+TEST(UrdfSpellings, AnUnnamedMaterialIsReadWithItsColorAndAWarning) {
+  const std::string xml = test::robot(
+      "  <link name=\"arm\"><inertial><mass value=\"1\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" "
+      "iyz=\"0\" izz=\"1\"/></inertial>\n    <visual><geometry><box size=\"1 1 1\"/></geometry>\n"
+      "    <material><color rgba=\"1 0 0 1\"/></material></visual></link>\n");
+  Diagnostics d;
+  const RobotSpec spec = parse(xml, d);
+  ASSERT_EQ(d.warnings.size(), 1u);
+  EXPECT_EQ(d.warnings[0].where.line, test::line_of(xml, "<material>"));
+  EXPECT_NE(d.warnings[0].message.find("a <material> without a name"), std::string::npos) << d.warnings[0].str();
+  ASSERT_EQ(spec.links[0].visuals.size(), 1u);
+  const VisualSpec& v = spec.links[0].visuals[0];
+  EXPECT_TRUE(v.material.has_color);
+  EXPECT_EQ(v.material.rgba[0], 1.0);
+  EXPECT_EQ(v.material.rgba[1], 0.0);
+  EXPECT_TRUE(v.material.name.empty());
+  Diagnostics named;
+  parse(test::robot("  <link name=\"arm\"><visual><geometry><box size=\"1 1 1\"/></geometry><material name=\"red\">"
+                    "<color rgba=\"1 0 0 1\"/></material></visual></link>\n"),
+        named);
+  EXPECT_TRUE(named.warnings.empty()) << named.warnings.front().str();
 }
 
 TEST(UrdfSpellings, NamesWithCharacterReferencesReadTheSameThroughBothXmlReaders) {
