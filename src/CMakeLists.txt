@@ -13,6 +13,7 @@ add_library(loopsim_core
   model/model.cpp
   model/model_builder.cpp
   model/model_overrides.cpp
+  model/solver_settings.cpp
   parse/resource_path.cpp
   parse/urdf.cpp
   parse/loops_sidecar.cpp

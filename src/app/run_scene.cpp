@@ -282,9 +282,9 @@ RunOutcome run_scene(const RunRequest& o) {
   if (r.interrupted) s.interrupted_by = signal_name;
   s.scene = o.scene;
   s.model = scene->model;
-  s.method = scene->solver.method;
-  s.integrator = scene->solver.integrator;
-  s.linear_solver = scene->solver.linear;
+  s.method = to_string(scene->solver.method);
+  s.integrator = to_string(scene->solver.integrator);
+  s.linear_solver = to_string(scene->solver.linear);
   s.tolerance = scene->solver.tolerance;
   s.step = scene->solver.step;
   s.projection_tolerance = scene->solver.projection_tolerance;
@@ -321,7 +321,7 @@ RunOutcome run_scene(const RunRequest& o) {
     }
     try {
       const fs::path plot = dir / "plots" / (scene->name + ".png");
-      plot_vehicle(*channels, scene->name + ": " + (r.ok ? "" : "FAILED, ") + scene->solver.method + ", " + scene->solver.integrator, plot);
+      plot_vehicle(*channels, scene->name + ": " + (r.ok ? "" : "FAILED, ") + to_string(scene->solver.method) + ", " + to_string(scene->solver.integrator), plot);
       vehicle_note += "  plot: " + plot.string() + "\n";
     } catch (const std::exception& e) {
       vehicle_note += std::string("  plot not written: ") + e.what() + "\n";
@@ -363,7 +363,7 @@ RunOutcome run_scene(const RunRequest& o) {
 
   std::ostringstream rep;
   rep << "loopsim run " << o.scene << ": " << (r.ok && !outputs_lost() ? "finished" : r.interrupted && !outputs_lost() ? "INTERRUPTED" : "FAILED") << " at t = " << r.t_end << " s of " << T
-      << " s (" << scene->solver.method << ", " << scene->solver.integrator << ", tolerance " << sci(scene->solver.tolerance) << ").\n"
+      << " s (" << to_string(scene->solver.method) << ", " << to_string(scene->solver.integrator) << ", tolerance " << sci(scene->solver.tolerance) << ").\n"
       << "  cost: " << sci(st.wall_time_s) << " s wall, " << sci(st.cpu_time_s) << " s CPU; " << st.steps << " steps ("
       << st.rejected_steps << " rejected), " << st.rhs_evaluations << " evaluations, " << st.factorizations
       << " factorizations, " << st.projection_iterations << " projection iterations (" << st.position_iterations

@@ -451,7 +451,7 @@ Plan make_plan(const PlanRequest& o) {
     double tightest = base.solver.tolerance;
     if (tol) tightest = tol_sorted.back();
     const double t = std::max(1e-13, std::min(1e-12, tightest / 1000.0));
-    const std::string method = (base.solver.method == "mlp" || base.solver.method == "lp") ? base.solver.method : "mlp";
+    const std::string method = base.solver.method == Method::Lp ? "lp" : "mlp";  // the projecting methods; mlp for the others
     RunSpec r;
     r.id = "reference";
     r.dir = p.base / "runs" / "reference";

@@ -33,7 +33,11 @@ inline const std::string kStep = "solver.step";
 // How the fixed-step integrators get their steps from a tolerance grid (the CLI's help says it too).
 extern const char* const kStepMapping;
 
-inline bool is_fixed_step(const std::string& integrator) { return integrator == "rk4" || integrator == "implicit"; }
+using loopsim::is_fixed_step;
+inline bool is_fixed_step(const std::string& integrator) {
+  const auto k = integrator_from_name(integrator);
+  return k && loopsim::is_fixed_step(*k);
+}
 
 // One --grid axis: a key and its values, as --set values.
 struct GridAxis {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "model/solver_settings.hpp"
 #include "common/error.hpp"
 #include "common/math.hpp"
 #include "model/model_overrides.hpp"
@@ -30,9 +31,9 @@ struct LoadSpec {
 };
 
 struct SolverSettings {
-  std::string method = "mlp";          // mlp | lp | baumgarte | none
-  std::string integrator = "dopri5";   // rk4 | dopri5 | abm | implicit
-  std::string linear = "kkt";          // kkt (augmented, AMD-ordered) | schur
+  Method method = Method::Mlp;
+  IntegratorKind integrator = IntegratorKind::Dopri5;
+  LinearSolverKind linear = LinearSolverKind::Augmented;  // "kkt" (AMD-ordered) | "schur"
   double tolerance = 1e-8;             // integrator relative (and absolute) tolerance
   double step = 1e-3;                  // s: fixed step (rk4, implicit) or first step (dopri5, abm)
   double max_step = 0.0;               // s; 0 = no limit beyond the output interval

@@ -63,9 +63,6 @@ const Keys kOutputKeys = {"every", "bodies", "joints", "points", "channels", "re
 const Keys kPointKeys = {"link", "xyz"};
 
 // The names the solver settings may take.
-const Keys kMethods = {"mlp", "lp", "baumgarte", "none"};
-const Keys kIntegrators = {"rk4", "dopri5", "abm", "implicit"};
-const Keys kLinearSolvers = {"kkt", "schur"};
 
 const SourceLocation kOverrideLocation{"--set", 0};
 
@@ -405,7 +402,7 @@ class Reader {
       o << x;
       return o.str();
     };
-    const bool fixed = s.solver.integrator == "rk4" || s.solver.integrator == "implicit";
+    const bool fixed = is_fixed_step(s.solver.integrator);
     if (fixed || s.solver.max_step > 0) {
       const double h = fixed ? (s.solver.max_step > 0 ? std::min(s.solver.step, s.solver.max_step) : s.solver.step) : s.solver.max_step;
       const double steps = s.duration / h;
@@ -726,11 +723,11 @@ class Reader {
       const std::string& key = e.name();
       const Field& v = e.value;
       if (key == "method")
-        s.method = choice(v, "method", kMethods);
+        s.method = *method_from_name(choice(v, "method", method_names()));
       else if (key == "integrator")
-        s.integrator = choice(v, "integrator", kIntegrators);
+        s.integrator = *integrator_from_name(choice(v, "integrator", integrator_names()));
       else if (key == "linear")
-        s.linear = choice(v, "linear solver", kLinearSolvers);
+        s.linear = *linear_solver_from_name(choice(v, "linear solver", linear_solver_names()));
       else if (key == "tolerance")
         s.tolerance = number(v, Bound::positive);
       else if (key == "step")

@@ -101,7 +101,7 @@ ReactionsCsv::ReactionsCsv(Simulation& sim, const std::string& csv_path)
       model_(sim.model()),
       joints_(reaction_joints(sim.model(), sim.scene().outputs)),
       dynamics_(sim.model(), sim.effects(),
-                sim.scene().solver.linear == "schur" ? LinearSolverKind::Schur : LinearSolverKind::Augmented) {
+                sim.scene().solver.linear) {
   sync_redundant_rows();
   csv_ = std::make_unique<CsvFile>(csv_path);
   csv_->header(columns());

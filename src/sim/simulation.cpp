@@ -14,14 +14,6 @@
 
 namespace loopsim {
 
-Method method_from_string(const std::string& s) {
-  if (s == "mlp") return Method::Mlp;
-  if (s == "lp") return Method::Lp;
-  if (s == "baumgarte") return Method::Baumgarte;
-  if (s == "none") return Method::None;
-  throw std::invalid_argument("unknown method '" + s + "'");
-}
-
 namespace {
 
 std::string fmt(double x, int precision = 4) {
@@ -58,8 +50,8 @@ Simulation::Simulation(const Model& model, const Scene& scene)
     : model_(model),
       scene_(scene),
       effects_(make_effects(model, scene)),
-      method_(method_from_string(scene.solver.method)),
-      linear_(scene.solver.linear == "schur" ? LinearSolverKind::Schur : LinearSolverKind::Augmented),
+      method_(scene.solver.method),
+      linear_(scene.solver.linear),
       end_time_(scene.duration) {
   if (model.nb() == 0)
     throw InputError(scene.model_where, "model " + model.file + " has no moving body: every link is welded to the ground (fixed joints only); there is nothing to simulate");

@@ -51,8 +51,6 @@ struct RunResult {
   RunStats stats;
 };
 
-enum class Method { Mlp, Lp, Baumgarte, None };
-Method method_from_string(const std::string& s);
 
 // One simulation of a Model (MuJoCo's mjData, Pinocchio's Data): the Model is immutable and may be
 // shared; a Simulation holds everything one run changes — the resolved effects and their inputs,

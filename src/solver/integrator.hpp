@@ -9,6 +9,7 @@
 #include <string>
 
 #include "common/math.hpp"
+#include "model/solver_settings.hpp"
 
 namespace loopsim {
 
@@ -60,7 +61,8 @@ class Integrator {
   IntegratorStats stats_;
 };
 
-// name: rk4 | dopri5 | abm | implicit. Throws std::invalid_argument for an unknown name.
+std::unique_ptr<Integrator> make_integrator(IntegratorKind kind, const IntegratorOptions& options);
+// By name (rk4 | dopri5 | abm | implicit): throws std::invalid_argument for another.
 std::unique_ptr<Integrator> make_integrator(const std::string& name, const IntegratorOptions& options);
 
 }  // namespace loopsim

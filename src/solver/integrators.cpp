@@ -517,13 +517,21 @@ void validate(const IntegratorOptions& o) {
 
 }  // namespace
 
-std::unique_ptr<Integrator> make_integrator(const std::string& name, const IntegratorOptions& options) {
+std::unique_ptr<Integrator> make_integrator(IntegratorKind kind, const IntegratorOptions& options) {
   validate(options);
-  if (name == "rk4") return std::make_unique<Rk4>(options);
-  if (name == "dopri5") return std::make_unique<Dopri5>(options);
-  if (name == "abm") return std::make_unique<Abm>(options);
-  if (name == "implicit") return std::make_unique<Sdirk3>(options);
-  throw std::invalid_argument("unknown integrator '" + name + "' (expected rk4, dopri5, abm or implicit)");
+  switch (kind) {
+    case IntegratorKind::Rk4: return std::make_unique<Rk4>(options);
+    case IntegratorKind::Dopri5: return std::make_unique<Dopri5>(options);
+    case IntegratorKind::Abm: return std::make_unique<Abm>(options);
+    case IntegratorKind::Implicit: return std::make_unique<Sdirk3>(options);
+  }
+  throw std::invalid_argument("unknown integrator kind");
+}
+
+std::unique_ptr<Integrator> make_integrator(const std::string& name, const IntegratorOptions& options) {
+  const auto kind = integrator_from_name(name);
+  if (!kind) throw std::invalid_argument("unknown integrator '" + name + "' (expected rk4, dopri5, abm or implicit)");
+  return make_integrator(*kind, options);
 }
 
 }  // namespace loopsim

@@ -50,12 +50,12 @@
 #include <Eigen/SparseCholesky>
 #include <vector>
 
+#include "model/solver_settings.hpp"
 #include "dynamics/constraints.hpp"
 #include "model/model.hpp"
 
 namespace loopsim {
 
-enum class LinearSolverKind { Augmented, Schur };
 enum class Regularization { Release, Exact };
 
 // The augmented system's elimination order (described above): perm[i] is the position of unknown

@@ -41,7 +41,7 @@ VehicleChannels::VehicleChannels(Simulation& sim, const std::string& csv_path)
       scene_(sim.scene()),
       effects_(sim.effects()),
       dynamics_(sim.model(), sim.effects(),
-                sim.scene().solver.linear == "schur" ? LinearSolverKind::Schur : LinearSolverKind::Augmented) {
+                sim.scene().solver.linear) {
   const SourceLocation& at = scene_.outputs.where;
   chassis_ = make_chassis_ref(model_, scene_, at, "outputs.channels");
   if (!effects_.tires) throw InputError(at, "outputs.channels needs the 'tires' effect (the wheel channels come from it)");

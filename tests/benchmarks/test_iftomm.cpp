@@ -825,7 +825,7 @@ TEST(IftommFlyball, ImplicitTakesTheStiffStepAndExplicitOnesAreLimitedOrFailClea
   }
   {
     Bench b("flyball.yaml", {T});
-    EXPECT_EQ(b.scene.solver.integrator, "implicit");
+    EXPECT_EQ(b.scene.solver.integrator, IntegratorKind::Implicit);
     EXPECT_DOUBLE_EQ(b.scene.solver.step, 2e-3);
     Recorder rec;
     const RunResult r = b.run(&rec);

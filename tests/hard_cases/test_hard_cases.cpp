@@ -296,7 +296,7 @@ TEST(HardCases, TooLargeAStepFailsClearly) {
   Scene s = base_scene(2000.0);
   s.effects = std::vector<std::string>{"springs"};
   s.initial["slide"].position = 0.1;
-  s.solver.integrator = "rk4";
+  s.solver.integrator = IntegratorKind::Rk4;
   s.solver.step = 0.5;
   Simulation sim(m, s);
   State st = sim.initial_state();
@@ -314,7 +314,7 @@ TEST(HardCases, TooLargeAStepOnAPendulumStaysOnTheManifold) {
   const Model m = test::build(pendulum_xml());
   Scene s = base_scene(20.0);
   s.initial["pin"].position = 1.5;
-  s.solver.integrator = "rk4";
+  s.solver.integrator = IntegratorKind::Rk4;
   s.solver.step = 0.5;
   Simulation sim(m, s);
   State st = sim.initial_state();

@@ -86,9 +86,9 @@ TEST(Scene, FullFileFillsEveryField) {
   EXPECT_TRUE(same(s.loads[1].where, at(13)));
 
   const SolverSettings& v = s.solver;
-  EXPECT_EQ(v.method, "lp");
-  EXPECT_EQ(v.integrator, "rk4");
-  EXPECT_EQ(v.linear, "schur");
+  EXPECT_EQ(v.method, Method::Lp);
+  EXPECT_EQ(v.integrator, IntegratorKind::Rk4);
+  EXPECT_EQ(v.linear, LinearSolverKind::Schur);
   EXPECT_EQ(v.tolerance, 1e-6);
   EXPECT_EQ(v.step, 2e-3);
   EXPECT_EQ(v.max_step, 0.01);
@@ -133,9 +133,9 @@ TEST(Scene, OmittedKeysKeepTheirDefaults) {
   EXPECT_TRUE(s.hold.empty());
   EXPECT_FALSE(s.effects.has_value()) << "no 'effects' key: every effect of the model";
   EXPECT_TRUE(s.loads.empty());
-  EXPECT_EQ(s.solver.method, "mlp");
-  EXPECT_EQ(s.solver.integrator, "dopri5");
-  EXPECT_EQ(s.solver.linear, "kkt");
+  EXPECT_EQ(s.solver.method, Method::Mlp);
+  EXPECT_EQ(s.solver.integrator, IntegratorKind::Dopri5);
+  EXPECT_EQ(s.solver.linear, LinearSolverKind::Augmented);
   EXPECT_EQ(s.solver.tolerance, 1e-8);
   EXPECT_EQ(s.solver.step, 1e-3);
   EXPECT_EQ(s.solver.max_step, 0.0);
@@ -322,7 +322,7 @@ TEST(SceneOverride, ChangesValues) {
   const Scene s = parse(yaml, {"solver.tolerance=1e-6", "duration=2", "solver.method=lp", "outputs.every=0.05"});
   EXPECT_EQ(s.solver.tolerance, 1e-6);
   EXPECT_EQ(s.duration, 2.0);
-  EXPECT_EQ(s.solver.method, "lp");
+  EXPECT_EQ(s.solver.method, Method::Lp);
   EXPECT_EQ(s.outputs.every, 0.05);
   EXPECT_EQ(s.solver.where.prefix(), "t.yaml:3") << "the section itself still comes from the file";
 }
@@ -537,6 +537,28 @@ TEST(SceneModelOverrides, KindsAttributesAndValuesAreCheckedAtTheirLine) {
   EXPECT_EQ(error_of(kModel + "model_overrides:\n  link.arm.mass: [1, 2]\n"), "t.yaml:3: error: 'model_overrides.link.arm.mass' must be a number, not a list");
   EXPECT_EQ(error_of(kModel + "model_overrides:\n  link.arm.mass: {value: 2}\n"), "t.yaml:3: error: 'model_overrides.link.arm.mass' must be a value, not a map");
   EXPECT_EQ(error_of(kModel + "model_overrides:\n  link..mass: 2\n"), "t.yaml:3: error: an empty name in 'model_overrides.link..mass'");
+}
+
+}  // namespace
+}  // namespace loopsim
+
+namespace loopsim {
+namespace {
+
+// The solver's names are parsed into types once, where the scene is read: each name maps to one
+// value and back, the lists are the ones the error messages give, and another name is refused.
+TEST(SolverSettingsNames, EveryNameMapsToOneValueAndBack) {
+  EXPECT_EQ(method_names(), (std::vector<std::string>{"mlp", "lp", "baumgarte", "none"}));
+  EXPECT_EQ(integrator_names(), (std::vector<std::string>{"rk4", "dopri5", "abm", "implicit"}));
+  EXPECT_EQ(linear_solver_names(), (std::vector<std::string>{"kkt", "schur"}));
+  for (const auto& n : method_names()) EXPECT_EQ(to_string(*method_from_name(n)), n);
+  for (const auto& n : integrator_names()) EXPECT_EQ(to_string(*integrator_from_name(n)), n);
+  for (const auto& n : linear_solver_names()) EXPECT_EQ(to_string(*linear_solver_from_name(n)), n);
+  EXPECT_FALSE(method_from_name("MLP"));
+  EXPECT_FALSE(integrator_from_name("rk5"));
+  EXPECT_FALSE(linear_solver_from_name("augmented"));
+  EXPECT_TRUE(is_fixed_step(IntegratorKind::Rk4) && is_fixed_step(IntegratorKind::Implicit));
+  EXPECT_FALSE(is_fixed_step(IntegratorKind::Dopri5) || is_fixed_step(IntegratorKind::Abm));
 }
 
 }  // namespace

@@ -411,7 +411,7 @@ TEST(Simulation, ProjectionHoldsAfterEveryStepAndEnergyStaysBounded) {
     Scene s = scene_for(path, 100.0);
     s.gravity = Vec3(0, -9.81, 0);
     s.initial["crank_pivot"].velocity = 2.0;
-    s.solver.method = method;
+    s.solver.method = *method_from_name(method);
     s.solver.tolerance = 1e-6;
     s.solver.projection_tolerance = 1e-10;
     s.outputs.every = 1.0;
@@ -441,8 +441,8 @@ TEST(Simulation, EveryMethodAndIntegratorRunsTheExamples) {
         SCOPED_TRACE(std::string(model) + " " + method + " " + integrator);
         Scene s = scene_for(test::models(model), 0.5);
         s.initial[std::string(model).find("four") != std::string::npos ? "crank_pivot" : "crank_pivot"].velocity = 2.0;
-        s.solver.method = method;
-        s.solver.integrator = integrator;
+        s.solver.method = *method_from_name(method);
+        s.solver.integrator = *integrator_from_name(integrator);
         s.solver.tolerance = 1e-7;
         s.solver.step = 1e-3;
         Simulation sim(m, s);
@@ -470,8 +470,8 @@ TEST(Simulation, ParallelogramStaysOnItsBranchThroughSingularPositions) {
       Scene s = scene_for(path, std::string(integrator) == "implicit" ? 2.0 : 10.0);
       s.gravity = Vec3(0, -9.81, 0);
       s.initial["crank_pivot"].velocity = 4.0;
-      s.solver.method = method;
-      s.solver.integrator = integrator;
+      s.solver.method = *method_from_name(method);
+      s.solver.integrator = *integrator_from_name(integrator);
       s.solver.tolerance = 1e-9;
       s.solver.step = 1e-3;
       s.outputs.every = 0.01;

@@ -112,9 +112,9 @@ Scene bench_scene(const std::string& method, const std::string& linear) {
   s.duration = 1e9;
   s.effects = std::vector<std::string>{"gravity"};
   s.gravity = Vec3(0, -9.81, 0);
-  s.solver.method = method;
-  s.solver.integrator = "rk4";
-  s.solver.linear = linear;
+  s.solver.method = *method_from_name(method);
+  s.solver.integrator = IntegratorKind::Rk4;
+  s.solver.linear = *linear_solver_from_name(linear);
   s.solver.step = 1e-3;
   s.solver.projection_tolerance = 1e-10;
   s.outputs.every = 1e9;
