@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "render/renderer.hpp"
+#include "render/image.hpp"
 
 namespace loopsim::render {
 

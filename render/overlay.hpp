@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <string>
 
-#include "render/renderer.hpp"
+#include "render/image.hpp"
 
 namespace loopsim::render {
 

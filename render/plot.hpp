@@ -40,7 +40,7 @@
 #include <string>
 #include <vector>
 
-#include "render/renderer.hpp"
+#include "render/image.hpp"
 
 namespace loopsim::render {
 

@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "render/renderer.hpp"
+#include "render/image.hpp"
 
 namespace loopsim::render {
 

@@ -4,19 +4,15 @@
 // row is the TOP of the picture (GL's origin is bottom-left; the renderer flips on readback).
 #pragma once
 
-#include <cstdint>
+#include <array>
 #include <memory>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "render/draw_list.hpp"
+#include "render/image.hpp"
 
 namespace loopsim::render {
-
-struct RenderError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 struct Camera {
   Vec3 eye{4.0, -4.0, 3.0};
@@ -44,11 +40,6 @@ struct RenderOptions {
   bool level_of_detail = true;
   std::array<float, 3> background{0.85f, 0.88f, 0.92f};
   Vec3 light_direction{-0.4, -0.3, -1.0};  // world, towards which the light shines
-};
-
-struct Image {
-  int width = 0, height = 0;
-  std::vector<std::uint8_t> rgba;        // width·height·4, row 0 = top
 };
 
 // Throws RenderError (with a clear message) when OSMesa is missing or the context fails.
