@@ -48,16 +48,48 @@ loopsim_require(tinyxml2 libtinyxml2-dev)
 loopsim_require(yaml-cpp libyaml-cpp-dev)
 loopsim_require(nlohmann_json nlohmann-json3-dev)
 loopsim_require(CLI11 libcli11-dev)
-loopsim_require(assimp libassimp-dev)
-loopsim_require(PNG libpng-dev)
-loopsim_require(meshoptimizer libmeshoptimizer-dev CONFIG)
+loopsim_require(PNG libpng-dev)  # the images and plots (render/: loopsim::image), also without the renderer
 find_package(Threads REQUIRED)
 find_package(PkgConfig QUIET)
+
+# The off-screen renderer (loopsim::render: frames of `loopsim run`, `loopsim render`,
+# Simulation.render()) needs OSMesa, assimp and meshoptimizer; without it the core, the runs
+# without frames, the sweeps and the plots build and work. ON by default where all three are found.
+find_package(assimp QUIET)
+find_package(meshoptimizer CONFIG QUIET)
 if(PkgConfig_FOUND)
   pkg_check_modules(OSMESA QUIET IMPORTED_TARGET osmesa)
 endif()
+set(loopsim_render_missing "")
 if(NOT OSMESA_FOUND)
-  message(FATAL_ERROR "loopsim needs OSMesa for off-screen rendering: install the Debian package 'libosmesa6-dev' (or run tools/setup)")
+  list(APPEND loopsim_render_missing "OSMesa (libosmesa6-dev)")
+endif()
+if(NOT assimp_FOUND)
+  list(APPEND loopsim_render_missing "assimp (libassimp-dev)")
+endif()
+if(NOT meshoptimizer_FOUND)
+  list(APPEND loopsim_render_missing "meshoptimizer (libmeshoptimizer-dev)")
+endif()
+if(loopsim_render_missing)
+  set(loopsim_render_default OFF)
+else()
+  set(loopsim_render_default ON)
+endif()
+if(NOT DEFINED LOOPSIM_WITH_RENDER AND loopsim_render_missing)
+  list(JOIN loopsim_render_missing ", " loopsim_render_missing_text)
+  message(STATUS "LOOPSIM_WITH_RENDER is OFF (rendering needs ${loopsim_render_missing_text})")
+endif()
+option(LOOPSIM_WITH_RENDER "Build the OSMesa renderer (needs libosmesa6-dev, libassimp-dev, libmeshoptimizer-dev)" ${loopsim_render_default})
+if(LOOPSIM_WITH_RENDER)
+  if(NOT OSMESA_FOUND)
+    message(FATAL_ERROR "loopsim needs OSMesa for off-screen rendering: install the Debian package 'libosmesa6-dev' (or run tools/setup), or configure with -DLOOPSIM_WITH_RENDER=OFF")
+  endif()
+  if(NOT assimp_FOUND)
+    message(FATAL_ERROR "loopsim needs assimp for rendering: install the Debian package 'libassimp-dev' (or run tools/setup), or configure with -DLOOPSIM_WITH_RENDER=OFF")
+  endif()
+  if(NOT meshoptimizer_FOUND)
+    message(FATAL_ERROR "loopsim needs meshoptimizer for rendering: install the Debian package 'libmeshoptimizer-dev' (or run tools/setup), or configure with -DLOOPSIM_WITH_RENDER=OFF")
+  endif()
 endif()
 
 # The Python module (src/python): pybind11 and numpy from Debian (python3-dev, pybind11-dev,
@@ -91,7 +123,8 @@ if(LOOPSIM_WITH_PYTHON)
   add_subdirectory(src/python)
 endif()
 
-# loopsim::loopsim: everything a program needs (the core, the renderer and the run-a-scene layer).
+# loopsim::loopsim: everything a program needs (the core, the images and plots, the renderer when
+# built, and the run-a-scene layer).
 add_library(loopsim_all INTERFACE)
 target_link_libraries(loopsim_all INTERFACE loopsim_app)
 set_target_properties(loopsim_all PROPERTIES EXPORT_NAME loopsim)
@@ -103,19 +136,35 @@ add_library(loopsim::loopsim ALIAS loopsim_all)
 # LOOPSIM_PYTHON_INSTALL_DIR. tests/install builds an outside project against such a prefix.
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-install(TARGETS loopsim_core loopsim_render loopsim_app loopsim_all EXPORT loopsimTargets
+# Without the renderer: neither loopsim_render nor the headers of the GL side (the renderer, the
+# draw list, the meshes, the frame settings, the frame writer).
+set(loopsim_libraries loopsim_core loopsim_image)
+set(loopsim_gl_headers "")
+if(LOOPSIM_WITH_RENDER)
+  list(APPEND loopsim_libraries loopsim_render)
+else()
+  foreach(h draw_list.hpp mesh_cache.hpp renderer.hpp shading.hpp frame_settings.hpp frame_writer.hpp)
+    list(APPEND loopsim_gl_headers PATTERN ${h} EXCLUDE)
+  endforeach()
+endif()
+install(TARGETS ${loopsim_libraries} loopsim_app loopsim_all EXPORT loopsimTargets
         ARCHIVE DESTINATION lib LIBRARY DESTINATION lib)
 install(TARGETS loopsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY src/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/loopsim FILES_MATCHING PATTERN "*.hpp"
-        PATTERN "python" EXCLUDE PATTERN "yaml_document.hpp" EXCLUDE)
+        PATTERN "python" EXCLUDE PATTERN "yaml_document.hpp" EXCLUDE ${loopsim_gl_headers})
 install(DIRECTORY render/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/loopsim/render FILES_MATCHING PATTERN "*.hpp"
-        PATTERN "gl_context.hpp" EXCLUDE)
+        PATTERN "gl_context.hpp" EXCLUDE ${loopsim_gl_headers})
 install(EXPORT loopsimTargets NAMESPACE loopsim:: DESTINATION lib/cmake/loopsim)
 configure_package_config_file(src/loopsimConfig.cmake.in ${CMAKE_BINARY_DIR}/loopsimConfig.cmake
                               INSTALL_DESTINATION lib/cmake/loopsim)
 write_basic_package_version_file(${CMAKE_BINARY_DIR}/loopsimConfigVersion.cmake COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_BINARY_DIR}/loopsimConfig.cmake ${CMAKE_BINARY_DIR}/loopsimConfigVersion.cmake
         DESTINATION lib/cmake/loopsim)
+if(LOOPSIM_WITH_RENDER)
+  set(LOOPSIM_PC_RENDER_REQUIRES " assimp osmesa")
+  set(LOOPSIM_PC_RENDER_LIBS " -lloopsim_render")
+  set(LOOPSIM_PC_RENDER_DEPS " -lmeshoptimizer")
+endif()
 configure_file(src/loopsim.pc.in ${CMAKE_BINARY_DIR}/loopsim.pc @ONLY)
 # Relocatable (prefix from the file's own folder), so it sits in lib/pkgconfig.
 install(FILES ${CMAKE_BINARY_DIR}/loopsim.pc DESTINATION lib/pkgconfig)

@@ -1,16 +1,30 @@
-# loopsim::render — scene building (no GL), the OSMesa renderer, meshes through assimp, PNG.
-add_library(loopsim_render
-  draw_list.cpp
-  gl_context.cpp
-  mesh_cache.cpp
-  renderer.cpp
+# loopsim::image — images on the CPU, no GL: the Image type (image.hpp), PNG files through libpng,
+# image comparison, the overlay font and the plots. Built with or without the renderer.
+add_library(loopsim_image
   png_io.cpp
   image_diff.cpp
   overlay.cpp
   plot.cpp
-  frame_settings.cpp
 )
-add_library(loopsim::render ALIAS loopsim_render)
-set_target_properties(loopsim_render PROPERTIES EXPORT_NAME render)
-target_include_directories(loopsim_render PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/loopsim>)
-target_link_libraries(loopsim_render PUBLIC loopsim::core PRIVATE PkgConfig::OSMESA assimp::assimp PNG::PNG meshoptimizer::meshoptimizer)
+add_library(loopsim::image ALIAS loopsim_image)
+set_target_properties(loopsim_image PROPERTIES EXPORT_NAME image)
+target_include_directories(loopsim_image PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/loopsim>)
+target_link_libraries(loopsim_image PRIVATE PNG::PNG)
+
+# loopsim::render — scene building, the OSMesa renderer, meshes through assimp, the scene's render
+# block (frame_settings: its parser is used only where frames are drawn). Only with
+# LOOPSIM_WITH_RENDER.
+if(LOOPSIM_WITH_RENDER)
+  add_library(loopsim_render
+    draw_list.cpp
+    gl_context.cpp
+    mesh_cache.cpp
+    renderer.cpp
+    frame_settings.cpp
+  )
+  add_library(loopsim::render ALIAS loopsim_render)
+  set_target_properties(loopsim_render PROPERTIES EXPORT_NAME render)
+  target_include_directories(loopsim_render PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/loopsim>)
+  target_link_libraries(loopsim_render PUBLIC loopsim::core loopsim::image
+                        PRIVATE PkgConfig::OSMESA assimp::assimp meshoptimizer::meshoptimizer)
+endif()

@@ -6,8 +6,9 @@
 # table and Effects holds their data, so vehicle/ and dynamics/ include each other, and its
 # channels and rig sit on sim/ — the one exception to the order above.
 # Only parse/urdf.cpp sees urdfdom and tinyxml2.
-# Above it: loopsim::render (render/, the frames and plots), then loopsim::app (app/, a scene run
-# to its outputs and summary.json), then the command line (tools/loopsim).
+# Above it, in render/: loopsim::image (images, PNG, plots; no GL) and, with LOOPSIM_WITH_RENDER,
+# loopsim::render (the frames); then loopsim::app (app/, a scene run to its outputs and
+# summary.json), then the command line (tools/loopsim).
 add_library(loopsim_core
   model/joint_type.cpp
   model/model.cpp
@@ -63,5 +64,5 @@ target_link_libraries(loopsim_core
 target_include_directories(loopsim_core PRIVATE ${urdfdom_INCLUDE_DIRS})
 target_compile_definitions(loopsim_core PRIVATE LOOPSIM_VERSION="${PROJECT_VERSION}")
 
-# The run-a-scene layer, above core and render (app/CMakeLists.txt).
+# The run-a-scene layer, above core, image and render (app/CMakeLists.txt).
 add_subdirectory(app)

@@ -9,7 +9,8 @@ function(loopsim_add_test name)
     LOOPSIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
     LOOPSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
     LOOPSIM_SHARED_DIR="${LOOPSIM_SHARED_DIR}"
-    LOOPSIM_EXE="$<TARGET_FILE:loopsim>")
+    LOOPSIM_EXE="$<TARGET_FILE:loopsim>"
+    LOOPSIM_WITH_RENDER=$<BOOL:${LOOPSIM_WITH_RENDER}>)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
@@ -30,10 +31,14 @@ loopsim_add_test(test_jturn vehicle/test_jturn.cpp)
 loopsim_add_test(test_kc vehicle/test_kc.cpp)
 loopsim_add_test(test_hard_cases hard_cases/test_hard_cases.cpp)
 add_dependencies(test_hard_cases loopsim)
-loopsim_add_test(test_render render/test_draw_list.cpp render/test_renderer.cpp render/test_golden.cpp)
-target_link_libraries(test_render PRIVATE loopsim::render)
+# The renderer's tests only with it; the tests that draw frames through the CLI skip without it
+# (test::kRenderBuilt).
+if(LOOPSIM_WITH_RENDER)
+  loopsim_add_test(test_render render/test_draw_list.cpp render/test_renderer.cpp render/test_golden.cpp)
+  target_link_libraries(test_render PRIVATE loopsim::render)
+endif()
 loopsim_add_test(test_plot render/test_plot.cpp)
-target_link_libraries(test_plot PRIVATE loopsim::render)
+target_link_libraries(test_plot PRIVATE loopsim::image)
 loopsim_add_test(test_cli cli/test_check.cpp cli/test_run.cpp cli/test_sweep.cpp cli/test_closures_cli.cpp
   cli/test_study.cpp)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)

@@ -33,6 +33,16 @@ inline std::string shared_dir() {
                    << " is absent (set LOOPSIM_SHARED_DIR to run this test)";                    \
   } while (0)
 
+// Whether this loopsim has the renderer (CMake option LOOPSIM_WITH_RENDER): the tests that draw
+// frames skip without it, with this message.
+inline constexpr bool kRenderBuilt = LOOPSIM_WITH_RENDER;
+
+#define LOOPSIM_REQUIRE_RENDER()                                                                  \
+  do {                                                                                           \
+    if (!::loopsim::test::kRenderBuilt)                                                          \
+      GTEST_SKIP() << "draws frames: this loopsim is built without the renderer (LOOPSIM_WITH_RENDER=OFF)"; \
+  } while (0)
+
 inline std::string data(const std::string& name) { return std::string(LOOPSIM_TEST_DATA) + "/" + name; }
 inline std::string models(const std::string& name) { return std::string(LOOPSIM_MODELS_DIR) + "/" + name; }
 

@@ -7,7 +7,7 @@ add_executable(loopsim
   loopsim/stop_signals.cpp
   loopsim/kc.cpp
 )
-target_link_libraries(loopsim PRIVATE loopsim::app loopsim::core loopsim::render CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(loopsim PRIVATE loopsim::app loopsim::core loopsim::image CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(loopsim PRIVATE LOOPSIM_VERSION="${PROJECT_VERSION}")
 set_target_properties(loopsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
@@ -28,7 +28,7 @@ if(benchmark_FOUND AND LOOPSIM_BUILD_BENCHMARKS)
 endif()
 
 # Renderer benchmarks: ms per frame by stage (draw, readback, PNG encoding).
-if(benchmark_FOUND AND LOOPSIM_BUILD_BENCHMARKS)
+if(benchmark_FOUND AND LOOPSIM_BUILD_BENCHMARKS AND LOOPSIM_WITH_RENDER)
   add_executable(loopsim_bench_render bench/bench_render.cpp)
   target_link_libraries(loopsim_bench_render PRIVATE loopsim::render PkgConfig::OSMESA benchmark::benchmark)
   target_compile_definitions(loopsim_bench_render PRIVATE LOOPSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")

@@ -9,7 +9,7 @@
 #include <memory>
 #include <sstream>
 
-#include "app/frame_writer.hpp"
+#include "app/rendering.hpp"
 #include "io/csv_outputs.hpp"
 #include "io/files.hpp"
 #include "io/reference_error.hpp"
@@ -20,6 +20,9 @@
 #include "solver/mobility.hpp"
 #include "vehicle/iso7401.hpp"
 #include "vehicle/vehicle_channels.hpp"
+#if LOOPSIM_WITH_RENDER
+#include "app/frame_writer.hpp"
+#endif
 
 namespace loopsim {
 
@@ -107,6 +110,7 @@ RunOutcome run_scene(const RunRequest& o) {
     report_warnings();
     sim = std::make_unique<Simulation>(*model, *scene);
     if (scene->render.enabled) {
+#if LOOPSIM_WITH_RENDER
       // The frames a scene implies are bounded like its steps and rows (scene.hpp, LimitSettings).
       const double fps = render::frame_settings(scene->render, scene->file).fps;
       const double frames = scene->duration * fps + 1;
@@ -118,6 +122,9 @@ RunOutcome run_scene(const RunRequest& o) {
           << std::ceil(frames) << ", if the run really needs them)";
         throw InputError(scene->render.where, m.str());
       }
+#else
+      throw InputError(scene->render.where.file.empty() ? SourceLocation{scene->file, 0} : scene->render.where, kRenderNotBuilt);
+#endif
     }
     state = sim->initial_state();
   } catch (const InputError& e) {
@@ -177,7 +184,9 @@ RunOutcome run_scene(const RunRequest& o) {
   } catch (const std::exception& e) {
     return failed(error_at(o.scene, e.what()));
   }
-  // Rendering is an effect: without render.enabled no GL context is created at all.
+  // Rendering is an effect: without render.enabled no GL context is created at all (and a build
+  // without the renderer refused render.enabled above).
+#if LOOPSIM_WITH_RENDER
   std::unique_ptr<FrameWriter> frames;
   if (scene->render.enabled) {
     try {
@@ -190,6 +199,7 @@ RunOutcome run_scene(const RunRequest& o) {
       return failed(error_at(o.scene, e.what()));
     }
   }
+#endif
   std::vector<OutputSink*> raw;
   for (auto& s : sinks) raw.push_back(s.get());
 
@@ -263,6 +273,7 @@ RunOutcome run_scene(const RunRequest& o) {
       lost(e.what());
     }
   }
+#if LOOPSIM_WITH_RENDER
   if (frames) {
     try {
       frames->finish();
@@ -272,6 +283,7 @@ RunOutcome run_scene(const RunRequest& o) {
       lost(e.what());
     }
   }
+#endif
   const RunStats& st = r.stats;
 
   const int stop_signo = o.stop ? *o.stop : 0;

@@ -19,12 +19,16 @@
 #include <cstring>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 
+#include "app/rendering.hpp"
 #include "app/run_scene.hpp"
 #include "loopsim/loopsim.hpp"
+#include "solver/mobility.hpp"
+#if LOOPSIM_WITH_RENDER
 #include "render/frame_settings.hpp"
 #include "render/renderer.hpp"
-#include "solver/mobility.hpp"
+#endif
 
 namespace py = pybind11;
 
@@ -38,12 +42,14 @@ struct PyScene {
 };
 
 // A Simulation with what the binding adds: the renderer of render(), the vehicle channels of
-// channels(), both made on first use.
+// channels(), both made on first use (no renderer in a build without it: render() raises).
 struct PySimulation {
   std::shared_ptr<LoadedScene> loaded;
   std::unique_ptr<Simulation> sim;
+#if LOOPSIM_WITH_RENDER
   std::optional<render::FrameSettings> frame;
   std::unique_ptr<render::Renderer> renderer;
+#endif
   std::unique_ptr<VehicleChannels> channels;
 
   explicit PySimulation(const PyScene& s) : loaded(s.loaded), sim(std::make_unique<Simulation>(loaded->model, loaded->scene)) {}
@@ -303,7 +309,11 @@ PYBIND11_MODULE(_core, m) {
           "the vehicle channels (channels.csv's columns) at the current state")
       .def(
           "render",
-          [](PySimulation& s, int width, int height) {
+          [](PySimulation& s, int width, int height) -> py::array_t<std::uint8_t> {
+#if !LOOPSIM_WITH_RENDER
+            (void)s, (void)width, (void)height;
+            throw std::runtime_error(kRenderNotBuilt);  // RuntimeError in Python
+#else
             const Scene& scene = s.loaded->scene;
             if (!s.frame) s.frame = render::frame_settings(scene.render, scene.file);
             render::FrameSettings& f = *s.frame;
@@ -318,6 +328,7 @@ PYBIND11_MODULE(_core, m) {
             py::array_t<std::uint8_t> a({img.height, img.width, 4});
             std::memcpy(a.mutable_data(), img.rgba.data(), img.rgba.size());
             return a;
+#endif
           },
           py::arg("width") = 0, py::arg("height") = 0,
           "the current pose drawn with the scene's render settings, as an (height, width, 4) RGBA uint8 array");

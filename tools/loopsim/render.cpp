@@ -1,7 +1,8 @@
 // loopsim render DIR [--width W] [--height H] [--fps F] [--video]
 // Re-renders the frames of a finished run from DIR/bodies.csv and the scene copy DIR/scene.yaml,
 // without simulating again: another camera, resolution or frame rate (edit the copy's render block
-// or use the options). Poses between rows: positions linear, orientations slerp.
+// or use the options). Poses between rows: positions linear, orientations slerp. A loopsim built
+// without the renderer reads the same options and says so in one line (exit 2).
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -13,11 +14,14 @@
 #include "commands.hpp"
 #include "io/csv_outputs.hpp"
 #include "io/files.hpp"
-#include "app/frame_writer.hpp"
+#include "app/rendering.hpp"
 #include "app/run_summary.hpp"
 #include "stop_signals.hpp"
 #include "parse/scene_yaml.hpp"
 #include "parse/urdf.hpp"
+#if LOOPSIM_WITH_RENDER
+#include "app/frame_writer.hpp"
+#endif
 
 namespace loopsim::cli {
 
@@ -33,6 +37,12 @@ struct Options {
   std::vector<std::string> package_path;
 };
 
+#if !LOOPSIM_WITH_RENDER
+int run(const Options& o) {
+  std::cerr << SourceLocation{o.dir, 0}.prefix() << ": error: " << kRenderNotBuilt << "\n";
+  return kExitBadInput;
+}
+#else
 struct Table {
   std::vector<std::string> columns;
   std::vector<std::vector<double>> rows;
@@ -154,6 +164,7 @@ int run(const Options& o) {
   }
   return kExitOk;
 }
+#endif
 
 }  // namespace
 
