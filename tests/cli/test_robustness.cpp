@@ -197,7 +197,8 @@ TEST(Hostile, ValuesThatCanNeverFinishAreRefusedUpFrontNamingTheLimit) {
       {"--set solver.integrator=implicit --set solver.step=1e-300", "above limits.max_steps"},
       {"--set solver.max_step=1e-300", "above limits.max_steps"},
       {"--set outputs.every=1e-300", "above limits.max_rows"},
-      {"--set render.enabled=true --set render.fps=1e9", "above limits.max_frames"},
+      // Without the renderer, refused as well: render.enabled is bad input there.
+      {"--set render.enabled=true --set render.fps=1e9", test::kRenderBuilt ? "above limits.max_frames" : "rendering is not built"},
   };
   for (const auto& [sets, needle] : cases) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -224,7 +225,10 @@ TEST(Hostile, ValuesThatCanNeverFinishAreRefusedUpFrontNamingTheLimit) {
   const CliRun render = run_cli("render " + (dir / "out").string() + " --fps 1e9");
   EXPECT_EQ(render.status, 2);
   EXPECT_EQ(render.out, "");
-  expect_one_error_line(render, "--fps:0: error: ", "above limits.max_frames");
+  if (test::kRenderBuilt)
+    expect_one_error_line(render, "--fps:0: error: ", "above limits.max_frames");
+  else
+    expect_one_error_line(render, (dir / "out").string() + ":0: error: ", "rendering is not built");
   EXPECT_FALSE(fs::exists(dir / "out" / "frames"));
   fs::remove_all(dir);
 }
@@ -354,12 +358,38 @@ TEST(Files, CsvRowsGoOutInWholeBatches) {
 // a valid run: its ISO 7401 figures are null with the reason.
 TEST(Hostile, RunTooShortForItsMetricsSucceedsWithTheReason) {
   const fs::path dir = test::fresh_dir("short_jturn");
-  const CliRun r = run_cli("run " + test::models("scenes/jturn.yaml") + " --quiet --out " + (dir / "out").string() + " --set duration=0.01");
+  // (The scene renders; without the renderer the run goes without its frames.)
+  const CliRun r = run_cli("run " + test::models("scenes/jturn.yaml") + " --quiet --out " + (dir / "out").string() + " --set duration=0.01" +
+                           (test::kRenderBuilt ? "" : " --set render.enabled=false"));
   ASSERT_EQ(r.status, 0) << r.err;
   const auto j = nlohmann::json::parse(read(dir / "out" / "summary.json"));
   EXPECT_EQ(j["status"], "ok");
   EXPECT_TRUE(j["iso7401"]["yaw_rate_deg_s"]["steady_state"].is_null());
   EXPECT_EQ(j["iso7401"]["yaw_rate_deg_s"]["note"], "the record has 2 samples; the metrics need at least 3");
+  fs::remove_all(dir);
+}
+
+// A loopsim built without the renderer (LOOPSIM_WITH_RENDER=OFF): a scene that renders is one
+// bad-input line at its render block, exit 2, before any output; the same scene without its frames
+// runs; `loopsim render` is one such line too.
+TEST(Hostile, WithoutTheRendererFramesAreBadInputAtTheRenderBlock) {
+  if (test::kRenderBuilt) GTEST_SKIP() << "this loopsim has the renderer (the message of a build without it is not reachable)";
+  const fs::path dir = test::fresh_dir("no_render");
+  const std::string scene = test::models("scenes/jturn.yaml");
+  const int render_line = test::line_of(read(scene), "\nrender:") + 1;
+  const CliRun r = run_cli("run " + scene + " --out " + (dir / "out").string() + " --set duration=0.01");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_EQ(r.out, "");
+  expect_one_error_line(r, scene + ":" + std::to_string(render_line) + ": error: ",
+                        "rendering is not built into this loopsim (configure with LOOPSIM_WITH_RENDER=ON; needs libosmesa6-dev, "
+                        "libassimp-dev, libmeshoptimizer-dev)");
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  const CliRun ok = run_cli("run " + scene + " --quiet --out " + (dir / "out").string() + " --set duration=0.01 --set render.enabled=false");
+  ASSERT_EQ(ok.status, 0) << ok.err;
+  const CliRun again = run_cli("render " + (dir / "out").string());
+  EXPECT_EQ(again.status, 2);
+  EXPECT_EQ(again.out, "");
+  expect_one_error_line(again, (dir / "out").string() + ":0: error: ", "rendering is not built into this loopsim");
   fs::remove_all(dir);
 }
 
@@ -571,6 +601,7 @@ TEST(Faults, SecondRunOnAFolderIsRefusedAndSigintStopsTheFirstCleanly) {
 }
 
 TEST(Faults, SigtermWithFramesFlushesThemAndTheIndex) {
+  LOOPSIM_REQUIRE_RENDER();
   const fs::path dir = test::fresh_dir("term");
   const fs::path out = dir / "out";
   const Child c = start({"run", test::models("examples/pendulum.yaml"), "--out", out.string(), "--quiet", "--set", "duration=10000",
@@ -597,6 +628,7 @@ TEST(Faults, SigtermWithFramesFlushesThemAndTheIndex) {
 // `loopsim render` stopped by the default action (no message, a possibly truncated index): now it
 // stops after the frame in progress, with every frame written whole and listed, and exit 130.
 TEST(Faults, SigintStopsARenderAfterAWholeFrame) {
+  LOOPSIM_REQUIRE_RENDER();
   const fs::path dir = test::fresh_dir("render_int");
   const fs::path out = dir / "out";
   ASSERT_EQ(run_cli("run " + test::models("examples/pendulum.yaml") + " --quiet --out " + out.string() +
@@ -654,6 +686,7 @@ TEST(Faults, SigtermStopsASweepAndItsRunsCleanly) {
 }
 
 TEST(Faults, SigkillLeavesWholeRowsWholeFramesAndAnIndexOfThem) {
+  LOOPSIM_REQUIRE_RENDER();
   // SIGKILL cannot be caught: what is on disk must already be whole. summary.json was missing
   // (expected: it is written at the end) and frames/index.csv empty.
   const fs::path dir = test::fresh_dir("kill");

@@ -117,7 +117,13 @@ def test_hanging_pendulum_reaction_and_pose():
 def test_render_gives_an_rgba_image():
     sim = loopsim.Simulation(loopsim.load(str(MODELS / "examples/four_bar.yaml")))
     sim.start()
-    img = sim.render(160, 120)
+    try:
+        img = sim.render(160, 120)
+    except RuntimeError as e:
+        # A loopsim built without the renderer (LOOPSIM_WITH_RENDER=OFF) says so, and only that.
+        if str(e).startswith("rendering is not built into this loopsim"):
+            pytest.skip(str(e))
+        raise
     assert img.shape == (120, 160, 4) and img.dtype == np.uint8
     # The links are drawn: more than the ground's and the sky's colours in the picture.
     assert len(np.unique(img.reshape(-1, 4), axis=0)) > 20
