@@ -92,10 +92,11 @@ py::dict result_dict(const RunResult& r) {
   return d;
 }
 
-// A read-only numpy view of a vector the simulation owns; `owner` keeps it alive.
+// A read-only numpy view of a vector the simulation owns; `owner` keeps it alive, and a new
+// start() reuses the vector (Simulation::start), so the view stays valid across runs.
 py::array view(const VecX& x, py::handle owner) {
   py::array a(py::dtype::of<double>(), {x.size()}, {sizeof(double)}, x.data(), owner);
-  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  a.attr("flags").attr("writeable") = false;
   return a;
 }
 
@@ -213,10 +214,6 @@ PYBIND11_MODULE(_core, m) {
             State st;
             if (q || v) {
               if (!q || !v) throw std::invalid_argument("start(q, v): give both or neither");
-              const Model& model = s.loaded->model;
-              if (q->size() != model.nq() || v->size() != model.ngc())
-                throw std::invalid_argument("start(q, v): q needs " + std::to_string(model.nq()) + " values (7 per body), v " +
-                                            std::to_string(model.ngc()) + " (6 per body)");
               st.q = *q;
               st.v = *v;
             } else {

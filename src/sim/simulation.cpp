@@ -301,12 +301,23 @@ void Simulation::fail(const std::string& why) {
 }
 
 void Simulation::start(const State& initial, const std::vector<OutputSink*>& sinks) {
+  const int nq = model_.nq(), nv = model_.ngc(), nz = effects_.aux_size();
+  if (initial.q.size() != nq || initial.v.size() != nv || (initial.z.size() != 0 && initial.z.size() != nz))
+    throw std::invalid_argument("start: the state has " + std::to_string(initial.q.size()) + " positions and " +
+                                std::to_string(initial.v.size()) + " velocities; the model needs " + std::to_string(nq) +
+                                " (7 per body) and " + std::to_string(nv) + " (6 per body)");
+  if (!initial.q.allFinite() || !initial.v.allFinite() || !initial.z.allFinite())
+    throw std::invalid_argument("start: the state is not finite (NaN or infinity)");
+  // The state's vectors are kept from one run to the next (same sizes, so the assignments below
+  // reuse them): views handed out of state() (the Python module's numpy arrays) stay valid.
+  State kept;
+  if (run_) kept = std::move(run_->state);
   run_ = std::make_unique<Run>(model_);
   Run& r = *run_;
+  r.state = std::move(kept);
   RunStats& st = r.res.stats;
   r.wall0 = std::chrono::steady_clock::now();
   r.cpu0 = cpu_seconds();
-  const int nq = model_.nq(), nv = model_.ngc(), nz = effects_.aux_size();
   r.factorizations0 = dynamics_->kkt().factorizations();
 
   IntegratorOptions io;
@@ -318,9 +329,13 @@ void Simulation::start(const State& initial, const std::vector<OutputSink*>& sin
   r.sys.rhs = [this](double t, const VecX& y, VecX& ydot) { dynamics_->derivative(t, y, ydot); };
   r.project = method_ == Method::Mlp || method_ == Method::Lp;
 
-  r.state = initial;
   r.state.t = 0.0;
-  if (r.state.z.size() != nz) r.state.z = VecX::Zero(nz);
+  r.state.q = initial.q;
+  r.state.v = initial.v;
+  if (initial.z.size() == nz)
+    r.state.z = initial.z;
+  else
+    r.state.z.setZero(nz);
   r.y.resize(nq + nv + nz);
   r.y << r.state.q, r.state.v, r.state.z;
   st.energy_tracked = effects_.conservative();
@@ -363,7 +378,8 @@ bool Simulation::step() {
 
 bool Simulation::advance_to(double t) {
   require_run("advance_to()");
-  if (!std::isfinite(t) || t < run_->t) throw std::invalid_argument("advance_to(" + fmt(t) + "): before the time reached, " + fmt(run_->t) + " s");
+  if (!std::isfinite(t)) throw std::invalid_argument("advance_to(" + fmt(t) + "): not a finite time");
+  if (t < run_->t) throw std::invalid_argument("advance_to(" + fmt(t) + "): before the time reached, " + fmt(run_->t) + " s");
   if (t > end_time_) end_time_ = t;
   while (run_->t < t * (1 - 1e-12))
     if (!step_to(t)) return false;

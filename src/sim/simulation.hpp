@@ -87,7 +87,9 @@ class Simulation {
   // --- Stepping -------------------------------------------------------------------------------
   // Starts a run at `initial` (t is taken as 0: the scene's inputs are functions of the run's
   // time), with the sinks sampled from there on (each at t = 0 first). A run already started is
-  // discarded. The sinks must outlive the run; they are flushed by finish(), not closed.
+  // discarded (its state's vectors are reused, so references into state() stay valid). The sinks
+  // must outlive the run; they are flushed by finish(), not closed. Throws std::invalid_argument
+  // for a state of the wrong size or not finite.
   void start(const State& initial, const std::vector<OutputSink*>& sinks = {});
   bool started() const { return run_ != nullptr; }
   // One accepted step (the stages above). Returns false, taking no step, when the run has failed

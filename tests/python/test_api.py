@@ -71,6 +71,10 @@ def test_state_is_a_read_only_view_that_follows_the_run():
     with pytest.raises(ValueError):
         q[0] = 1.0
     np.testing.assert_allclose(np.linalg.norm(sim.q[3:7]), 1.0, atol=1e-15)
+    # A new run reuses the state's storage: the view reads it, it does not dangle.
+    sim.start()
+    sim.advance_to(0.05)
+    np.testing.assert_array_equal(q, sim.q)
 
 
 def test_readings_before_start_and_unknown_names_say_why():
@@ -142,7 +146,18 @@ def test_examples_run_from_their_folder(script, args, tmp_path):
         rate = float(p.stdout.split("rate ")[-1].split(" rad/s")[0])
         assert abs(rate) < 1e-4, p.stdout
     else:
-        assert "yaw rate" in p.stdout
+        # The J-turn stepped from Python (advance_to every 10 ms) ends where `loopsim run` ends:
+        # its last channels.csv row. The 10 ms landings change the step sequence at tolerance
+        # 1e-6; the printed figures have two decimals, so they agree to 0.01.
+        printed = p.stdout.split("J-turn to t = ")[1]
+        yaw = float(printed.split("yaw rate ")[1].split(" deg/s")[0])
+        roll = float(printed.split("roll ")[1].split(" deg")[0])
+        out = loopsim.run_scene(str(MODELS / "scenes/jturn.yaml"), str(tmp_path / "cli"), overrides=["render.enabled=false"])
+        rows = (tmp_path / "cli" / "channels.csv").read_text().splitlines()
+        cols, last = rows[0].split(","), rows[-1].split(",")
+        assert out["exit"] == "ok"
+        assert abs(yaw - float(last[cols.index("yaw_rate_deg_s")])) <= 0.01
+        assert abs(roll - float(last[cols.index("roll_deg")])) <= 0.01
 
 
 def _readme_block(language):

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "loopsim/loopsim.hpp"
 #include "test_util.hpp"
@@ -192,6 +193,39 @@ TEST(Stepping, ReadingsBeforeStartSayWhy) {
   Simulation sim(model, scene);
   EXPECT_THROW(sim.step(), std::logic_error);
   EXPECT_THROW(sim.state(), std::logic_error);
+}
+
+// A state that cannot start a run is refused at start(), not found at the first step; times that
+// are not finite are refused by advance_to and set_end_time.
+TEST(Stepping, BadStatesAndTimesAreRefusedWhereTheyAreGiven) {
+  const Model model = load(test::models("examples/pendulum.urdf"));
+  const Scene scene = scene_for(model.file, 1.0);
+  Simulation sim(model, scene);
+  State good = sim.initial_state();
+  State nan = good, short_q = good;
+  nan.v(2) = std::numeric_limits<double>::quiet_NaN();
+  short_q.q.conservativeResize(3);
+  EXPECT_THROW(sim.start(nan), std::invalid_argument);
+  EXPECT_THROW(sim.start(short_q), std::invalid_argument);
+  sim.start(good);
+  EXPECT_THROW(sim.advance_to(std::numeric_limits<double>::infinity()), std::invalid_argument);
+  EXPECT_THROW(sim.advance_to(std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
+  EXPECT_THROW(sim.set_end_time(-1.0), std::invalid_argument);
+}
+
+// A second start() keeps the state's storage: a reference taken into state() before it still
+// reads the new run's state (the Python module hands out numpy views of it).
+TEST(Stepping, AStateReferenceStaysValidAcrossRuns) {
+  const Model model = load(test::models("examples/pendulum.urdf"));
+  const Scene scene = scene_for(model.file, 1.0);
+  Simulation sim(model, scene);
+  sim.start(sim.initial_state());
+  const double* q = sim.state().q.data();
+  ASSERT_TRUE(sim.advance_to(0.3));
+  sim.start(sim.initial_state());
+  ASSERT_TRUE(sim.advance_to(0.5));
+  EXPECT_EQ(sim.state().q.data(), q);
+  EXPECT_EQ(sim.time(), 0.5);
 }
 
 }  // namespace
