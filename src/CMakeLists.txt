@@ -1,10 +1,11 @@
 # loopsim::core — the library. Folders in layers, each including only those before it:
-#   common → model → dynamics → solver → io → parse → sim → loopsim (the umbrella header)
+#   common → model → dynamics → solver → io → parse → sim → vehicle → loopsim (the umbrella header)
 # (io: output sinks and files; parse: URDF and scene readers; sim: Simulation, reactions,
-# load_scene). vehicle/ holds what only vehicles use (tyres and their laws, steering and speed
-# control, vehicle channels, ISO 7401, the K&C rig); its force elements register in dynamics/'s
-# table and Effects holds their data, so vehicle/ and dynamics/ include each other, and its
-# channels and rig sit on sim/ — the one exception to the order above.
+# load_scene; vehicle: what only vehicles use — tyres and their laws, steering and speed control,
+# the vehicle channels, ISO 7401, the K&C rig). tools/check-layers (ctest folder_layers) holds it.
+# Force elements of every folder register in dynamics/'s table (force_element_table.cpp names
+# them by declaration only); Effects holds the vehicle elements' parts boxed (common/boxed.hpp),
+# declared but not included.
 # Only parse/urdf.cpp sees urdfdom and tinyxml2.
 # Above it, in render/: loopsim::image (images, PNG, plots; no GL) and, with LOOPSIM_WITH_RENDER,
 # loopsim::render (the frames); then loopsim::app (app/, a scene run to its outputs and
@@ -29,6 +30,8 @@ add_library(loopsim_core
   solver/kkt.cpp
   solver/projection.cpp
   solver/dynamics.cpp
+  dynamics/chassis.cpp
+  dynamics/driver_profile.cpp
   dynamics/effects.cpp
   dynamics/spring_dampers.cpp
   dynamics/bump_stops.cpp

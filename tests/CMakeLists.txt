@@ -55,6 +55,11 @@ endif()
 # where its daemons cannot start.
 add_test(NAME slurm_sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_slurm.sh $<TARGET_FILE:loopsim> ${PROJECT_SOURCE_DIR}/models ${PROJECT_SOURCE_DIR}/tools)
 set_tests_properties(slurm_sweep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400)
+# src/'s folders include only the folders below them (the order in src/CMakeLists.txt).
+find_program(LOOPSIM_PYTHON3 python3)
+if(LOOPSIM_PYTHON3)
+  add_test(NAME folder_layers COMMAND ${LOOPSIM_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/check-layers)
+endif()
 # The Python module through pytest (tests/python), against the CLI and closed-form motions.
 if(LOOPSIM_WITH_PYTHON)
   add_test(NAME python_api COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)

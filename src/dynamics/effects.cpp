@@ -6,6 +6,7 @@
 
 #include "dynamics/body_points.hpp"
 #include "dynamics/constraints.hpp"
+#include "dynamics/driver_profile.hpp"
 #include "dynamics/force_element.hpp"
 #include "dynamics/force_elements.hpp"
 #include "dynamics/kinematics.hpp"
@@ -104,13 +105,13 @@ class JointDamping final : public ForceElement {
   }
 };
 
-// The drivers' prescribed motion (steering's profile, the scene's `drivers`, zero for the others):
-// no force, but the corners of its tables are time breakpoints. Made always, after steering.
+// The drivers' prescribed motion (the scene's `drivers`, zero for the others; steering, the next
+// row, writes the rack's): no force, but the corners of its tables are time breakpoints. Made always.
 class DriverMotions final : public ForceElement {
  public:
   bool listed_by_default(std::string_view, const Model&) const override { return true; }
   void make(std::string_view, const Model& model, const Scene& scene, Effects& e) const override {
-    e.drivers = make_driver_profiles(model, scene, e.steering);
+    e.drivers = make_driver_profiles(model, scene);
   }
   bool active(const Effects& e) const override { return !e.drivers.empty(); }
   void add_forces(const Model&, const Effects&, double, const VecX&, const VecX&, const VecX&, VecX&) const override {}
@@ -166,16 +167,6 @@ bool Effects::conservative() const {
 
 void set_driver_motion(const Effects& effects, double t, ConstraintWorkspace& ws, bool left_limit) {
   for (size_t d = 0; d < effects.drivers.size(); ++d) ws.drivers[d] = effects.drivers[d].at(t, left_limit);
-}
-
-double tire_drive_force(const Effects& effects, int tire, const VecX& q, const VecX& v, const VecX& z) {
-  if (!effects.tires || !effects.speed_control || effects.speed_control->driven_mask.empty()) return 0.0;
-  const SpeedController& c = *effects.speed_control;
-  return c.driven_mask[tire] ? drive_per_driven_tire(c, q, v, z) : 0.0;
-}
-
-double drive_per_driven_tire(const SpeedController& c, const VecX& q, const VecX& v, const VecX& z) {
-  return c.driven.empty() ? 0.0 : c.force(q, v, z(0)) / static_cast<double>(c.driven.size());
 }
 
 std::vector<double> time_breakpoints(const Effects& effects) {

@@ -14,13 +14,19 @@
 #include <string>
 #include <vector>
 
+#include "common/boxed.hpp"
 #include "dynamics/constraints.hpp"
+#include "dynamics/driver_profile.hpp"
 #include "model/model.hpp"
 #include "model/scene.hpp"
-#include "vehicle/tires.hpp"
-#include "vehicle/vehicle_control.hpp"
 
 namespace loopsim {
+
+// The vehicle elements' parts (vehicle/tires.hpp, vehicle/vehicle_control.hpp): declared here and
+// held boxed, so that dynamics/ does not include vehicle/, which builds on it.
+struct TireSet;
+struct SpeedController;
+struct AeroDrag;
 
 struct JointLoad {
   int joint = -1;                                   // index in Model::joints
@@ -40,11 +46,11 @@ struct Effects {
   std::vector<double> antiroll_offsets;  // h_L − h_R of each bar at the zero pose (its unloaded state)
   std::vector<JointLoad> loads;  // scene loads act whenever listed
   std::vector<int> damped_joints;
-  std::optional<TireSet> tires;  // tires
+  Boxed<TireSet> tires;          // tires
   bool steering = false;         // steering (drives the rack's <driver>)
   std::vector<DriverProfile> drivers;  // per Model::drivers (held at zero unless steered)
-  std::optional<SpeedController> speed_control;  // speed_control: one auxiliary state (∫e dt)
-  std::optional<AeroDrag> aero;  // aero
+  Boxed<SpeedController> speed_control;  // speed_control: one auxiliary state (∫e dt)
+  Boxed<AeroDrag> aero;          // aero
 
   // Auxiliary states integrated beside (q, v): the speed controller's integral (z(0) when there
   // is one), then the tyres' relaxed slip angles (TireUnit::relaxation_state). The sum over the
@@ -75,11 +81,6 @@ void generalized_forces(const Model& model, const Effects& effects, double t, co
 std::vector<double> time_breakpoints(const Effects& effects);
 // ż of the auxiliary states at (q, v, z).
 void aux_derivative(const Effects& effects, const VecX& q, const VecX& v, const VecX& z, VecX& zdot);
-// The speed controller's force on each of its driven tyres (its share), and the drive on tyre
-// `tire` (that share if it is driven, else 0; 0 without speed control or tyres).
-double drive_per_driven_tire(const SpeedController& c, const VecX& q, const VecX& v, const VecX& z);
-double tire_drive_force(const Effects& effects, int tire, const VecX& q, const VecX& v, const VecX& z);
-
 double kinetic_energy(const Model& model, const VecX& v);
 // Gravity, spring, bump-stop, anti-roll and tyre-spring potential of the active effects (zero of
 // gravity at the world origin).

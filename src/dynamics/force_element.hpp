@@ -69,6 +69,15 @@ class ForceElement {
   // For the static equilibrium (static_effects): switch off in e what needs motion or time (a
   // damping, a controller, a load); what acts at rest (a spring, gravity) stays, the default.
   virtual void make_static(Effects&) const {}
+  // Joints whose coordinate no force at rest depends on (a wheel's spin): the static equilibrium
+  // holds them where they are (appended).
+  virtual void add_neutral_joints(const Model&, const Effects&, std::vector<int>& /*joints*/) const {}
+
+  // The start of a run (Simulation::initial_state), after the joints' initial velocities, in table
+  // order: what the element adds to v (rolling wheels start rolling at the scene's initial
+  // velocity), then the start of its auxiliary states in z (zero unless it says otherwise).
+  virtual void start_velocities(const Model&, const Effects&, const Scene&, const VecX& /*q*/, VecX& /*v*/) const {}
+  virtual void start_aux(const Model&, const Effects&, const VecX& /*q*/, const VecX& /*v*/, VecX& /*z*/) const {}
 };
 
 struct ForceElementEntry {

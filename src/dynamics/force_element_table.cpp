@@ -24,7 +24,8 @@ std::span<const ForceElementEntry> force_element_table() {
   // order: gravity, spring-dampers, bump stops, anti-roll bars, tyres, speed control, aero, scene
   // loads, joint damping (the order they were added into Q before this table); steering and the
   // drivers add nothing. make_effects goes down the rows: the loads after the model's elements
-  // and before the tyres, the drivers' motion after steering and before speed control, as before.
+  // and before the tyres, the drivers' motion before steering (which writes the rack's profile)
+  // and speed control.
   static const std::array<ForceElementEntry, 12> table = {{
       {"gravity", &gravity_element(), 0},
       {"springs", &spring_damper_element(), 1},
@@ -34,8 +35,8 @@ std::span<const ForceElementEntry> force_element_table() {
       {"bumpstops", &bump_stop_element(), 2},
       {"", &scene_loads_element(), 7},
       {"tires", &tire_element(), 4},
-      {"steering", &steering_element(), 9},
       {"", &driver_motions_element(), 10},
+      {"steering", &steering_element(), 9},
       {"speed_control", &speed_control_element(), 5},
       {"aero", &aero_element(), 6},
   }};

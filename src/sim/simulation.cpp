@@ -7,6 +7,8 @@
 #include <limits>
 #include <sstream>
 
+#include "dynamics/chassis.hpp"
+#include "dynamics/force_element.hpp"
 #include "dynamics/kinematics.hpp"
 #include "solver/assembly.hpp"
 #include "solver/equilibrium.hpp"
@@ -131,32 +133,13 @@ State Simulation::initial_state() {
   // relative positions only) and changes no joint rate: it is added to the joint-rate solution.
   if (scene_.initial_velocity)
     for (int b = 0; b < model_.nb(); ++b) s.v.segment<3>(6 * b) += *scene_.initial_velocity;
-  // Spinning wheels start rolling (κ = 0): Ω = V·e_x / r about the spin axis through the wheel
-  // centre C (r = |P − C|, the loaded radius tire_contact takes as the rolling radius); a rotation
-  // about the spin axis changes only the spin joint's rate.
-  if (scene_.initial_velocity && effects_.tires)
-    for (int k = 0; k < static_cast<int>(model_.tires.size()); ++k) {
-      if (!effects_.tires->units[k].spins()) continue;
-      const TireContact c = tire_contact(model_, *effects_.tires, k, s.q, s.v, 0.0);
-      if (!c.in_contact) continue;
-      const Tire& tire = model_.tires[k];
-      const Transform X = body_pose(s.q, tire.body);
-      const Vec3 C = X * tire.center, a = X.R * tire.axis;
-      const double spin = scene_.initial_velocity->dot(c.e_x) / (c.point - C).norm();
-      s.v.segment<3>(6 * tire.body + 3) += X.R.transpose() * (spin * a);
-      s.v.segment<3>(6 * tire.body) += (spin * a).cross(X.p - C);
-    }
+  // What the force elements add at the start (force_element.hpp): rolling wheels, a controller's
+  // integral.
+  for (const ForceElement* el : force_elements_in_order())
+    if (el->active(effects_)) el->start_velocities(model_, effects_, scene_, s.q, s.v);
   s.z = VecX::Zero(effects_.aux_size());
-  if (effects_.speed_control && effects_.speed_control->ki > 0 && effects_.tires) {
-    // Start the integral where the controller balances the rolling resistance, so that a run at
-    // constant speed starts without a controller transient.
-    double resistance = 0.0;
-    for (int k = 0; k < static_cast<int>(model_.tires.size()); ++k) {
-      const TireContact c = tire_contact(model_, *effects_.tires, k, s.q, s.v, 0.0);
-      resistance -= effects_.tires->units[k].spins() ? c.rolling_resistance : c.force.fx;
-    }
-    s.z(0) = resistance / (effects_.speed_control->total_mass * effects_.speed_control->ki);
-  }
+  for (const ForceElement* el : force_elements_in_order())
+    if (el->active(effects_)) el->start_aux(model_, effects_, s.q, s.v, s.z);
   return s;
 }
 
@@ -189,25 +172,26 @@ void Simulation::settle(VecX& q, const std::vector<DriverMotion>& drivers) {
                     return yaw_of(qq);
                   },
                   yaw_of(q)});
-  // A spinning wheel's spin is neutral too (no force depends on its angle): held where it is.
-  if (effects_.tires)
-    for (const TireUnit& u : effects_.tires->units) {
-      if (u.spin_joint < 0) continue;
-      const int j = u.spin_joint;
-      const double nan = std::numeric_limits<double>::quiet_NaN();
-      held.push_back({"spin of " + model_.joints[j].name,
-                      [this, j, n, nan](const VecX& qq, Eigen::Matrix<double, 1, Eigen::Dynamic>* g) {
-                        Eigen::Matrix<double, 1, 6> gp, gs;
-                        const double value = joint_coordinate(model_, j, qq, nan, &gp, &gs);
-                        if (g) {
-                          g->setZero(n);
-                          if (model_.joints[j].body_p != kGround) g->segment<6>(6 * model_.joints[j].body_p) += gp;
-                          if (model_.joints[j].body_s != kGround) g->segment<6>(6 * model_.joints[j].body_s) += gs;
-                        }
-                        return value;
-                      },
-                      joint_coordinate(model_, j, q, nan)});
-    }
+  // Coordinates no force at rest depends on (a wheel's spin, force_element.hpp) are neutral too:
+  // held where they are.
+  std::vector<int> neutral;
+  for (const ForceElement* el : force_elements_in_order())
+    if (el->active(effects_)) el->add_neutral_joints(model_, effects_, neutral);
+  for (const int j : neutral) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    held.push_back({"spin of " + model_.joints[j].name,
+                    [this, j, n, nan](const VecX& qq, Eigen::Matrix<double, 1, Eigen::Dynamic>* g) {
+                      Eigen::Matrix<double, 1, 6> gp, gs;
+                      const double value = joint_coordinate(model_, j, qq, nan, &gp, &gs);
+                      if (g) {
+                        g->setZero(n);
+                        if (model_.joints[j].body_p != kGround) g->segment<6>(6 * model_.joints[j].body_p) += gp;
+                        if (model_.joints[j].body_s != kGround) g->segment<6>(6 * model_.joints[j].body_s) += gs;
+                      }
+                      return value;
+                    },
+                    joint_coordinate(model_, j, q, nan)});
+  }
   EquilibriumOptions eo;
   const double weight = [&] {
     double m = 0.0;

@@ -8,6 +8,7 @@
 #include "dynamics/effects.hpp"
 #include "dynamics/force_element.hpp"
 #include "dynamics/kinematics.hpp"
+#include "vehicle/vehicle_control.hpp"
 
 namespace loopsim {
 
@@ -297,6 +298,28 @@ class Tires final : public ForceElement {
   int aux_size(const Effects& e) const override { return e.tires->relaxation_states; }
   void aux_derivative(const Effects& e, const VecX& q, const VecX& v, const VecX& z, VecX& zdot) const override {
     if (e.tires->relaxation_states > 0) tire_relaxation_derivative(*e.tires, q, v, z, zdot);
+  }
+  // A spinning wheel's spin: no force at rest depends on its angle.
+  void add_neutral_joints(const Model&, const Effects& e, std::vector<int>& joints) const override {
+    for (const TireUnit& u : e.tires->units)
+      if (u.spin_joint >= 0) joints.push_back(u.spin_joint);
+  }
+  // Spinning wheels start rolling (κ = 0): Ω = V·e_x / r about the spin axis through the wheel
+  // centre C (r = |P − C|, the loaded radius tire_contact takes as the rolling radius); a rotation
+  // about the spin axis changes only the spin joint's rate.
+  void start_velocities(const Model& model, const Effects& e, const Scene& scene, const VecX& q, VecX& v) const override {
+    if (!scene.initial_velocity) return;
+    for (int k = 0; k < static_cast<int>(model.tires.size()); ++k) {
+      if (!e.tires->units[k].spins()) continue;
+      const TireContact c = tire_contact(model, *e.tires, k, q, v, 0.0);
+      if (!c.in_contact) continue;
+      const Tire& tire = model.tires[k];
+      const Transform X = body_pose(q, tire.body);
+      const Vec3 C = X * tire.center, a = X.R * tire.axis;
+      const double spin = scene.initial_velocity->dot(c.e_x) / (c.point - C).norm();
+      v.segment<3>(6 * tire.body + 3) += X.R.transpose() * (spin * a);
+      v.segment<3>(6 * tire.body) += (spin * a).cross(X.p - C);
+    }
   }
 };
 }  // namespace

@@ -5,6 +5,8 @@
 #include <limits>
 
 #include "dynamics/constraints.hpp"
+#include "vehicle/tires.hpp"
+#include "vehicle/vehicle_control.hpp"
 #include "model/state.hpp"
 
 namespace loopsim {

@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "dynamics/chassis.hpp"
+#include "dynamics/driver_profile.hpp"
 #include "dynamics/effects.hpp"
 #include "io/csv_outputs.hpp"
 #include "sim/simulation.hpp"

@@ -2,7 +2,7 @@
 // and aerodynamic drag. Each is built from the scene only when the scene names it.
 //
 //  * steering: the handwheel profile δ_H(t) (a table, linear between rows) drives the model's
-//    <driver> on the rack: f(t) = δ_H(t) / ratio / g, g the linkage gain (mean road-wheel angle
+//    <driver> on the rack (its DriverProfile, dynamics/driver_profile.hpp): f(t) = δ_H(t) / ratio / g, g the linkage gain (mean road-wheel angle
 //    per rack travel), ḟ its slope, f̈ = 0 between rows. A corner of the table is a jump of ḟ: the
 //    velocity projection (Eq. 21) applies it as the mass-weighted impulse it is.
 //  * speed_control: u = forward speed of the chassis COM along its heading (chassis x projected
@@ -13,42 +13,12 @@
 
 #include <vector>
 
+#include "dynamics/chassis.hpp"
 #include "dynamics/constraints.hpp"
 #include "model/model.hpp"
 #include "model/scene.hpp"
 
 namespace loopsim {
-
-// The prescribed motion of one driver (scene.hpp, DriverSettings): a table of (t, joint
-// coordinate), linear between rows, or a half-cosine ramp, or a sine.
-struct DriverProfile {
-  DriverSettings::Kind kind = DriverSettings::Kind::Table;
-  std::vector<std::pair<double, double>> table;  // empty table: held at zero
-  DriverSettings shape;                          // ramp and sine parameters
-  // Set between steps (Simulation::set_driver): value + rate·(t − t0), replacing the profile.
-  bool input = false;
-  double input_t0 = 0.0, input_value = 0.0, input_rate = 0.0;
-  // At a corner the motion that follows it (right-continuous); with left_limit the one that
-  // leads up to it (for the stages of a step that ends there).
-  DriverMotion at(double t, bool left_limit = false) const;
-  std::vector<double> corners() const;           // where ḟ or f̈ jumps
-};
-
-// Per Model::drivers: the steering profile for the driver it names, the scene's `drivers` for
-// the ones they name, zero (held) for the others. Throws InputError for an unknown driver name or
-// a driver given twice.
-std::vector<DriverProfile> make_driver_profiles(const Model& model, const Scene& scene, bool steering);
-
-struct ChassisRef {
-  int body = kGround;
-  Transform X_BC;                    // chassis link frame in its body's frame
-};
-// The scene's vehicle.chassis; throws InputError at `needed_by` when it is missing or unknown.
-ChassisRef make_chassis_ref(const Model& model, const Scene& scene, const SourceLocation& needed_by, const std::string& what);
-
-// Unit heading (chassis x projected on the road plane) and the forward speed of the chassis COM.
-Vec3 chassis_heading(const ChassisRef& c, const VecX& q);
-double chassis_forward_speed(const ChassisRef& c, const VecX& q, const VecX& v);
 
 struct SpeedController {
   ChassisRef chassis;
@@ -63,5 +33,11 @@ struct AeroDrag {
   ChassisRef chassis;
   double coefficient = 0.0;          // ½ ρ c_dA (kg/m)
 };
+
+struct Effects;
+// The speed controller's force on each of its driven tyres (its share), and the drive on tyre
+// `tire` (that share if it is driven, else 0; 0 without speed control or tyres).
+double drive_per_driven_tire(const SpeedController& c, const VecX& q, const VecX& v, const VecX& z);
+double tire_drive_force(const Effects& effects, int tire, const VecX& q, const VecX& v, const VecX& z);
 
 }  // namespace loopsim

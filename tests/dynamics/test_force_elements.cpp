@@ -22,6 +22,7 @@
 #include "solver/perturbation.hpp"
 #include "test_util.hpp"
 #include "vehicle/tires.hpp"
+#include "vehicle/vehicle_control.hpp"
 
 namespace loopsim {
 namespace {

@@ -8,6 +8,7 @@
 
 #include "parse/scene_yaml.hpp"
 #include "test_util.hpp"
+#include "dynamics/driver_profile.hpp"
 #include "vehicle/vehicle_control.hpp"
 
 namespace loopsim {
