@@ -13,6 +13,7 @@
 add_library(loopsim_core
   model/joint_type.cpp
   model/model.cpp
+  model/model_element.cpp
   model/model_builder.cpp
   model/model_overrides.cpp
   model/solver_settings.cpp

@@ -152,6 +152,12 @@ Effects make_effects(const Model& model, const Scene& scene) {
   return e;
 }
 
+const std::any* Effects::part(const ForceElement* element) const {
+  for (const auto& [el, data] : parts)
+    if (el == element) return &data;
+  return nullptr;
+}
+
 int Effects::aux_size() const {
   int n = 0;
   for (const ForceElement* el : force_elements_in_order())

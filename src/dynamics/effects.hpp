@@ -10,6 +10,7 @@
 // the spring length ℓ for spring-dampers (with F = −tension).
 #pragma once
 
+#include <any>
 #include <optional>
 #include <string>
 #include <vector>
@@ -27,6 +28,8 @@ namespace loopsim {
 struct TireSet;
 struct SpeedController;
 struct AeroDrag;
+
+class ForceElement;
 
 struct JointLoad {
   int joint = -1;                                   // index in Model::joints
@@ -51,6 +54,10 @@ struct Effects {
   std::vector<DriverProfile> drivers;  // per Model::drivers (held at zero unless steered)
   Boxed<SpeedController> speed_control;  // speed_control: one auxiliary state (∫e dt)
   Boxed<AeroDrag> aero;          // aero
+  // The parts of elements that have no field here (those that read their own model element,
+  // model/model_element.hpp): what make() resolved, by element. An element is made when it has one.
+  std::vector<std::pair<const ForceElement*, std::any>> parts;
+  const std::any* part(const ForceElement* element) const;
 
   // Auxiliary states integrated beside (q, v): the speed controller's integral (z(0) when there
   // is one), then the tyres' relaxed slip angles (TireUnit::relaxation_state). The sum over the

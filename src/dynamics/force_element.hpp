@@ -22,14 +22,19 @@
 // Auxiliary states: the speed controller's integral is z(0), the tyres' relaxed slip angles are the
 // last entries of z; each element writes its own entries of ż.
 //
-// Adding a force element (say <rotary_damper>): write rotary_dampers.cpp with a class derived from
-// ForceElement (listed_by_default if the model's elements should act when the scene omits
-// `effects`, make, active, add_forces, conservative and potential, make_static if it needs motion) and a function returning its one
-// instance; add a row {"rotary_dampers", rotary_damper_element(), order} and the function's
-// declaration to force_element_table.cpp; add the field make() sets to Effects (effects.hpp); add
-// the .cpp to src/CMakeLists.txt. The scene reader then knows the name, its error messages list it,
-// and the energy check knows whether it conserves. The model side (its spec, Model struct, builder
-// and URDF reader) is as for any model element.
+// Adding a force element (say <rotary_damper>): one file, dynamics/rotary_dampers.cpp (or in the
+// folder it belongs to), and one row of force_element_table.cpp — joint_springs.cpp is the model.
+// Its class derives from ForceElement (listed_by_default if the model's elements should act when
+// the scene omits `effects`, make, active, add_forces, conservative and potential, make_static if
+// it needs motion) and, when it reads an element of the model file, from ModelElementKind
+// (model/model_element.hpp: the tag, its attributes, read, resolve, the numbers model_overrides
+// may set). make() records its part in Effects::parts (std::any); active() looks it up there; the
+// Model's records of its kind are model.elements_of(*this). Add a function returning its one
+// instance (and its kind), the row {"rotary_dampers", &rotary_damper_element(), order,
+// &rotary_damper_kind()} with the functions' declarations, and the .cpp's line in
+// src/CMakeLists.txt. The URDF reader then reads and checks <rotary_damper>, the builder resolves
+// it, the scene reader knows the effect and the overrides, the check report counts it, and the
+// energy check knows whether it conserves.
 #pragma once
 
 #include <span>
@@ -37,6 +42,7 @@
 #include <vector>
 
 #include "model/model.hpp"
+#include "model/model_element.hpp"
 #include "model/scene.hpp"
 
 namespace loopsim {
@@ -84,10 +90,17 @@ struct ForceElementEntry {
   std::string_view name;         // the scene's effect name; empty: acts whenever Effects holds it (scene loads)
   const ForceElement* element;   // one element may answer to two names (springs, dampers)
   int order;                     // where it adds into Q and V, ascending
+  // The model file's element it reads (model/model_element.hpp), for elements that read their own;
+  // null for the built-in ones (their spec, Model record, builder step and reader entry are
+  // written out) and for scene-side effects.
+  const ModelElementKind* model_element = nullptr;
 };
 
 // Every registered element, in the order the scene reader lists the names (known_effects()).
 std::span<const ForceElementEntry> force_element_table();
+// The model elements' kinds of the table, and the one reading URDF element `tag` (null: none).
+std::vector<const ModelElementKind*> model_element_kinds();
+const ModelElementKind* find_model_element_kind(std::string_view tag);
 // The distinct elements by `order`: the order of generalized_forces, potential_energy, aux_derivative.
 std::span<const ForceElement* const> force_elements_in_order();
 

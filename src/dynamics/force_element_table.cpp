@@ -43,6 +43,19 @@ std::span<const ForceElementEntry> force_element_table() {
   return table;
 }
 
+std::vector<const ModelElementKind*> model_element_kinds() {
+  std::vector<const ModelElementKind*> out;
+  for (const ForceElementEntry& r : force_element_table())
+    if (r.model_element && std::find(out.begin(), out.end(), r.model_element) == out.end()) out.push_back(r.model_element);
+  return out;
+}
+
+const ModelElementKind* find_model_element_kind(std::string_view tag) {
+  for (const ForceElementEntry& r : force_element_table())
+    if (r.model_element && r.model_element->tag() == tag) return r.model_element;
+  return nullptr;
+}
+
 std::span<const ForceElement* const> force_elements_in_order() {
   static const std::vector<const ForceElement*> ordered = [] {
     std::vector<ForceElementEntry> rows(force_element_table().begin(), force_element_table().end());

@@ -1,5 +1,9 @@
 #include "io/model_report.hpp"
 
+#include <algorithm>
+
+#include "dynamics/force_element.hpp"
+
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -71,6 +75,19 @@ BaseReport base_report(const Model& model) {
   return b;
 }
 
+std::vector<ElementCount> force_element_counts(const Model& model) {
+  std::vector<ElementCount> out = {{"spring_dampers", "spring-dampers", model.spring_dampers.size()},
+                                   {"bump_stops", "bump stops", model.bump_stops.size()},
+                                   {"antiroll_bars", "anti-roll bars", model.antiroll_bars.size()},
+                                   {"tires", "tyres", model.tires.size()}};
+  for (const ModelElementKind* kind : model_element_kinds()) {
+    std::string key(kind->label());
+    std::replace(key.begin(), key.end(), ' ', '_');
+    out.push_back({key, std::string(kind->label()), model.elements_of(*kind).size()});
+  }
+  return out;
+}
+
 std::string model_report_json(const Model& model, const MobilityReport& rep, const Diagnostics& diag) {
   const auto types = constraints_by_type(model);
   const auto outside = absolute_meshes(model);
@@ -110,10 +127,8 @@ std::string model_report_json(const Model& model, const MobilityReport& rep, con
   auto& couplings = j["couplings"] = nlohmann::ordered_json::array();
   for (const Coupling& c : model.couplings)
     couplings.push_back({{"name", c.name}, {"spelling", c.spelling}, {"line", c.where.line}});
-  j["force_elements"] = {{"spring_dampers", model.spring_dampers.size()},
-                         {"bump_stops", model.bump_stops.size()},
-                         {"antiroll_bars", model.antiroll_bars.size()},
-                         {"tires", model.tires.size()}};
+  auto& elements = j["force_elements"] = nlohmann::ordered_json::object();
+  for (const ElementCount& c : force_element_counts(model)) elements[c.key] = c.count;
   auto& red = j["redundant"] = nlohmann::ordered_json::array();
   for (int r : rep.redundant_rows) {
     const int owner = model.row_owner_joint[r];

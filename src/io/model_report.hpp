@@ -34,6 +34,14 @@ BaseReport base_report(const Model& model);
 // Where a loop closure came from: the element (spelling) as a user reads it.
 std::string spelling_label(const Joint& joint);
 
+// The model's force elements by kind, the built-in ones and those read by their kinds
+// (dynamics/force_element.hpp): (JSON key, label as the report prints it, count), every kind listed.
+struct ElementCount {
+  std::string key, label;
+  size_t count = 0;
+};
+std::vector<ElementCount> force_element_counts(const Model& model);
+
 // The whole report as one JSON object (`loopsim check --json`), warnings included.
 std::string model_report_json(const Model& model, const MobilityReport& report, const Diagnostics& diagnostics);
 

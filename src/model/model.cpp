@@ -31,6 +31,13 @@ int Model::find_joint(const std::string& n) const { return find(joint_index_, jo
 int Model::find_tree_joint(const std::string& n) const { return find(tree_joint_index_, tree_joints, n); }
 int Model::find_body(const std::string& n) const { return find(body_index_, bodies, n); }
 
+std::vector<const ModelElement*> Model::elements_of(const ModelElementKind& kind) const {
+  std::vector<const ModelElement*> out;
+  for (const ModelElement& e : elements)
+    if (e.kind == &kind) out.push_back(&e);
+  return out;
+}
+
 void Model::index_names() {
   index(link_index_, links);
   index(joint_index_, joints);

@@ -176,6 +176,7 @@ class Model {
   std::vector<AntiRollBar> antiroll_bars;
   std::vector<Tire> tires;
   std::vector<Driver> drivers;
+  std::vector<ModelElement> elements;       // resolved by their kinds (model_element.hpp), in file order
   std::vector<ConstraintTerm> terms;
   int root_link = 0;
 
@@ -194,6 +195,8 @@ class Model {
   int find_joint(const std::string& name) const;   // in `joints`
   int find_tree_joint(const std::string& name) const;  // in `tree_joints` (fixed ones included)
   int find_body(const std::string& name) const;
+  // The elements of one kind (model_element.hpp), in file order.
+  std::vector<const ModelElement*> elements_of(const ModelElementKind& kind) const;
   // Builds the name indexes that make the find_* lookups O(1) (build_model calls it last; a Model
   // assembled by hand without it is searched linearly). Names are unique per kind (checked there).
   void index_names();

@@ -100,6 +100,7 @@ class Builder {
     add_couplings();
     add_spring_dampers();
     add_force_elements();
+    add_model_elements();
     make_terms();
     m_.index_names();
     return std::move(m_);
@@ -509,6 +510,18 @@ class Builder {
                                       std::string(to_string(it->type)) + ")");
       out.joint = static_cast<int>(it - m_.joints.begin());
       m_.drivers.push_back(out);
+    }
+  }
+
+  // Elements read by their kinds (model_element.hpp): each kind resolves its own, against the
+  // bodies, links and joints built so far. A name is unique within its kind.
+  void add_model_elements() {
+    for (const ModelElementSpec& e : spec_.elements) {
+      for (const ModelElement& other : m_.elements)
+        if (other.kind == e.kind && other.name == e.name)
+          throw InputError(e.where, std::string(e.kind->tag()) + " '" + e.name + "' is declared twice (first at line " +
+                                        std::to_string(other.where.line) + ")");
+      m_.elements.push_back({e.kind, e.name, e.where, e.kind->resolve(m_, e)});
     }
   }
 

@@ -121,6 +121,13 @@ void apply_to(const ModelOverride& o, std::vector<Element>& elements, const std:
   if (rec.names.empty()) fail(o, "the model has no " + what + " '" + o.name + "' (it has: " + list(all) + ")");
 }
 
+// The kind of the spec's elements read by their kinds whose tag is `tag` (null: none).
+const ModelElementKind* element_kind(const RobotSpec& spec, const std::string& tag) {
+  for (const ModelElementSpec& e : spec.elements)
+    if (e.kind->tag() == tag) return e.kind;
+  return nullptr;
+}
+
 }  // namespace
 
 const std::vector<std::string>& model_override_elements() {
@@ -180,6 +187,28 @@ std::vector<AppliedOverride> apply_model_overrides(const std::vector<ModelOverri
       }, rec);
     } else if (el == "tire") {
       apply_to(o, spec.tires, "tire", tire_slot, rec);
+    } else if (const ModelElementKind* kind = element_kind(spec, el)) {
+      // An element read by its kind (model_element.hpp): the kind says where the number is.
+      const auto numbers = kind->numbers();
+      const auto n = std::find_if(numbers.begin(), numbers.end(), [&](const ElementNumber& x) { return x.attribute == o.attribute; });
+      Names have;
+      for (const ElementNumber& x : numbers) have.push_back(x.attribute);
+      if (n == numbers.end()) fail(o, el + " has no number '" + o.attribute + "' to set (it has: " + list(have) + ")");
+      if (static_cast<int>(o.values.size()) != n->count)
+        fail(o, el + "." + o.attribute + " takes " + std::to_string(n->count) + (n->count == 1 ? " number" : " numbers"));
+      if (n->non_negative && o.values[0] < 0) fail(o, o.attribute + " must not be negative");
+      Names all;
+      for (ModelElementSpec& e : spec.elements) {
+        if (e.kind != kind) continue;
+        all.push_back(e.name);
+        if (!matches(o.name, e.name)) continue;
+        double* x = kind->number_in(e.data, o.attribute);
+        if (!x) fail(o, el + " '" + e.name + "' has no number '" + o.attribute + "'");
+        rec.names.push_back(e.name);
+        rec.previous.emplace_back(x, x + n->count);
+        std::copy(o.values.begin(), o.values.end(), x);
+      }
+      if (rec.names.empty()) fail(o, "the model has no " + el + " '" + o.name + "' (it has: " + list(all) + ")");
     } else {
       fail(o, "unknown element kind '" + el + "' (known: " + list(model_override_elements()) + ")");
     }

@@ -14,6 +14,7 @@
 #include "common/error.hpp"
 #include "common/math.hpp"
 #include "model/joint_type.hpp"
+#include "model/model_element.hpp"
 
 namespace loopsim {
 
@@ -178,6 +179,7 @@ struct RobotSpec {
   std::vector<AntiRollBarSpec> antiroll_bars;
   std::vector<TireSpec> tires;
   std::vector<DriverSpec> drivers;
+  std::vector<ModelElementSpec> elements;  // read by their kinds (model_element.hpp), in file order
 };
 
 }  // namespace loopsim

@@ -791,6 +791,30 @@ class Reader {
     return r;
   }
 
+  // The kinds model_overrides may address: the built-in ones (model_overrides.hpp), then the
+  // elements read by their kinds (force_element_table(): their numbers()).
+  static Keys override_elements() {
+    Keys out = model_override_elements();
+    for (const ModelElementKind* k : model_element_kinds()) out.emplace_back(k->tag());
+    return out;
+  }
+  static Keys override_attributes(const std::string& element) {
+    if (const ModelElementKind* k = find_model_element_kind(element)) {
+      Keys out;
+      for (const ElementNumber& n : k->numbers()) out.push_back(n.attribute);
+      return out;
+    }
+    return model_override_attributes(element);
+  }
+  static int override_arity(const std::string& element, const std::string& attribute) {
+    if (const ModelElementKind* k = find_model_element_kind(element)) {
+      for (const ElementNumber& n : k->numbers())
+        if (n.attribute == attribute) return n.count;
+      return 1;
+    }
+    return model_override_arity(element, attribute);
+  }
+
   // model_overrides: nested maps (or dotted keys) down to ELEMENT.NAME.ATTRIBUTE = value; kinds and
   // attributes checked here, names against the model (model_overrides.hpp).
   void model_overrides(const Field& f, const Keys& prefix, std::vector<ModelOverride>& out) const {
@@ -801,9 +825,9 @@ class Reader {
       if (e.name().empty() || e.name().back() == '.' || std::find(path.begin(), path.end(), "") != path.end())
         fail(e.key, "an empty name in " + quote(e.key.path));
       const std::string& element = path[0];
-      const Keys& attrs = model_override_attributes(element);
+      const Keys attrs = override_attributes(element);
       if (attrs.empty())
-        fail(e.key, "unknown model element kind " + quote(element) + " in " + quote(e.key.path) + " (known: " + join(model_override_elements()) + ")");
+        fail(e.key, "unknown model element kind " + quote(element) + " in " + quote(e.key.path) + " (known: " + join(override_elements()) + ")");
       std::string attribute;
       for (size_t i = 2; i < path.size(); ++i) attribute += (i > 2 ? "." : "") + path[i];
       const bool known_attribute = contains(attrs, attribute);
@@ -826,7 +850,7 @@ class Reader {
       o.name = path[1];
       o.attribute = attribute;
       o.where = where(e);
-      if (model_override_arity(element, attribute) == 3) {
+      if (override_arity(element, attribute) == 3) {
         const Vec3 v = vec3(e.value);
         o.values = {v.x(), v.y(), v.z()};
       } else {

@@ -20,6 +20,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "dynamics/force_element.hpp"
 #include "model/model_builder.hpp"
 #include "parse/resource_path.hpp"
 
@@ -125,6 +126,28 @@ const std::map<std::string, ElementSchema>& schema() {
   return s;
 }
 
+// The schema with the elements that the force elements' kinds read (model/model_element.hpp):
+// each kind's tag is a child of <robot>, with its attributes (and `name`) and its children's.
+const std::map<std::string, ElementSchema>& full_schema() {
+  static const std::map<std::string, ElementSchema> s = [] {
+    std::map<std::string, ElementSchema> out = schema();
+    for (const ModelElementKind* kind : model_element_kinds()) {
+      const std::string tag(kind->tag());
+      const ElementShape shape = kind->shape();
+      out["robot"].children.insert(tag);
+      ElementSchema& es = out["robot>" + tag];
+      es.attributes.insert("name");
+      es.attributes.insert(shape.attributes.begin(), shape.attributes.end());
+      for (const ElementShape::Child& c : shape.children) {
+        es.children.insert(c.tag);
+        out[tag + ">" + c.tag].attributes.insert(c.attributes.begin(), c.attributes.end());
+      }
+    }
+    return out;
+  }();
+  return s;
+}
+
 // How many numbers an attribute holds (0: not numeric).
 size_t numeric_arity(const std::string& tag, const std::string& attr) {
   static const std::set<std::string> triples{"xyz", "rpy", "size", "scale"};
@@ -140,7 +163,7 @@ size_t numeric_arity(const std::string& tag, const std::string& attr) {
 }
 
 const ElementSchema* find_schema(const std::string& parent, const std::string& tag) {
-  const auto& s = schema();
+  const auto& s = full_schema();
   auto it = s.find(parent + ">" + tag);
   if (it != s.end()) return &it->second;
   it = s.find(tag);
@@ -1116,9 +1139,46 @@ class Reader {
         spec.drivers.push_back(d);
       } else if (tag == "coupling") {
         read_coupling(e, "coupling", "<coupling>", spec);
+      } else if (const ModelElementKind* kind = find_model_element_kind(tag)) {
+        ModelElementSpec me;
+        me.kind = kind;
+        me.where = at(e);
+        me.name = required(e, "name", "<" + tag + ">");
+        me.data = kind->read(XmlSource(*this, e));
+        spec.elements.push_back(std::move(me));
       }
     }
   }
+
+  // An element read by its kind (model/model_element.hpp), through the reader's checks.
+  class XmlSource final : public ElementSource {
+   public:
+    XmlSource(const Reader& r, const XMLElement* e) : r_(r), e_(e) {}
+    SourceLocation where() const override { return r_.at(e_); }
+    std::string tag() const override { return e_->Name(); }
+    bool has(std::string_view a) const override { return e_->Attribute(std::string(a).c_str()) != nullptr; }
+    std::string text(std::string_view a) const override { return r_.required(e_, std::string(a).c_str(), what()); }
+    double number(std::string_view a) const override {
+      const std::string name(a);
+      r_.required(e_, name.c_str(), what());
+      return r_.number(e_, name.c_str(), 0.0);
+    }
+    double number_or(std::string_view a, double fallback) const override { return r_.number(e_, std::string(a).c_str(), fallback); }
+    Vec3 vec3_or(std::string_view a, const Vec3& fallback) const override { return r_.vec3(e_, std::string(a).c_str(), fallback); }
+    std::string link(std::string_view a) const override { return r_.link_attr(e_, std::string(a).c_str(), what()); }
+    std::unique_ptr<ElementSource> child(std::string_view t) const override {
+      const XMLElement* c = e_->FirstChildElement(std::string(t).c_str());
+      return c ? std::make_unique<XmlSource>(r_, c) : nullptr;
+    }
+
+   private:
+    std::string what() const {
+      const char* name = e_->Attribute("name");
+      return "<" + std::string(e_->Name()) + ">" + (name ? " '" + std::string(name) + "'" : std::string());
+    }
+    const Reader& r_;
+    const XMLElement* e_;
+  };
 };
 
 std::string read_file(const std::string& path) { return read_regular_file(path); }

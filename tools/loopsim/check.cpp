@@ -85,13 +85,9 @@ int run(const Options& o) {
     line(left, std::to_string(c.count) + " x " + std::to_string(c.rows_each) + " = " + std::to_string(c.count * c.rows_each));
   }
   line("", "ncn = " + std::to_string(rep.ncn));
-  const std::vector<std::pair<std::string, size_t>> elements = {{"spring-dampers", model.spring_dampers.size()},
-                                                                {"bump stops", model.bump_stops.size()},
-                                                                {"anti-roll bars", model.antiroll_bars.size()},
-                                                                {"tyres", model.tires.size()}};
   std::string listed;
-  for (const auto& [what, count] : elements)
-    if (count) listed += (listed.empty() ? "" : ", ") + std::to_string(count) + " " + what;
+  for (const ElementCount& c : force_element_counts(model))
+    if (c.count) listed += (listed.empty() ? "" : ", ") + std::to_string(c.count) + " " + c.label;
   if (!listed.empty()) out << "Force elements: " << listed << "\n";
   if (model.nb() == 0) out << "  no moving body: every link is welded to the ground (loopsim run refuses the model)\n";
   bool any_loop = false;
