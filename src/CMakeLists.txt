@@ -34,6 +34,7 @@ add_library(loopsim_core
   dynamics/chassis.cpp
   dynamics/driver_profile.cpp
   dynamics/effects.cpp
+  dynamics/joint_springs.cpp
   dynamics/spring_dampers.cpp
   dynamics/bump_stops.cpp
   dynamics/antiroll_bars.cpp

@@ -19,7 +19,8 @@ loopsim_add_test(test_parse parse/test_urdf_spellings.cpp parse/test_urdf_errors
 loopsim_add_test(test_scene parse/test_scene.cpp)
 loopsim_add_test(test_integrators solver/test_integrators.cpp)
 loopsim_add_test(test_model model/test_merge.cpp model/test_rows.cpp)
-loopsim_add_test(test_dynamics dynamics/test_constraints.cpp dynamics/test_effects.cpp dynamics/test_force_element_table.cpp)
+loopsim_add_test(test_dynamics dynamics/test_constraints.cpp dynamics/test_effects.cpp dynamics/test_force_element_table.cpp
+  dynamics/test_joint_springs.cpp)
 loopsim_add_test(test_vehicle_math dynamics/test_vehicle_math.cpp)
 loopsim_add_test(test_force_elements dynamics/test_force_elements.cpp)
 loopsim_add_test(test_vehicle_inputs parse/test_vehicle_inputs.cpp)

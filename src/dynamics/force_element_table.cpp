@@ -19,6 +19,8 @@ const ForceElement& steering_element();       // vehicle/vehicle_control.cpp
 const ForceElement& speed_control_element();  // vehicle/vehicle_control.cpp
 const ForceElement& aero_element();           // vehicle/vehicle_control.cpp
 const ForceElement& driver_motions_element(); // effects.cpp
+const ForceElement& joint_spring_element();   // joint_springs.cpp
+const ModelElementKind& joint_spring_kind();  // joint_springs.cpp
 
 std::span<const ForceElementEntry> force_element_table() {
   // order: gravity, spring-dampers, bump stops, anti-roll bars, tyres, speed control, aero, scene
@@ -26,7 +28,7 @@ std::span<const ForceElementEntry> force_element_table() {
   // drivers add nothing. make_effects goes down the rows: the loads after the model's elements
   // and before the tyres, the drivers' motion before steering (which writes the rack's profile)
   // and speed control.
-  static const std::array<ForceElementEntry, 12> table = {{
+  static const std::array<ForceElementEntry, 13> table = {{
       {"gravity", &gravity_element(), 0},
       {"springs", &spring_damper_element(), 1},
       {"dampers", &spring_damper_element(), 1},
@@ -39,6 +41,7 @@ std::span<const ForceElementEntry> force_element_table() {
       {"steering", &steering_element(), 9},
       {"speed_control", &speed_control_element(), 5},
       {"aero", &aero_element(), 6},
+      {"joint_springs", &joint_spring_element(), 11, &joint_spring_kind()},
   }};
   return table;
 }

@@ -34,7 +34,7 @@ const std::string kSolverKeys =
     "method, integrator, linear, tolerance, step, max_step, projection_tolerance, max_projection_iterations, "
     "projection_stall_factor, baumgarte_alpha, baumgarte_beta";
 const std::string kSceneKeys = "model, loops, base, duration, gravity, initial, effects, loads, vehicle, tires, steering, drivers, speed_control, aero, equilibrium, reference, solver, outputs, render, limits, model_overrides";
-const std::string kEffects = "gravity, springs, dampers, joint_damping, antiroll, bumpstops, tires, steering, speed_control, aero";
+const std::string kEffects = "gravity, springs, dampers, joint_damping, antiroll, bumpstops, tires, steering, speed_control, aero, joint_springs";
 
 // ---------------------------------------------------------------------------------------------
 // Reading
@@ -531,7 +531,7 @@ TEST(SceneModelOverrides, ApplyMatchesGlobsAndALaterOneWins) {
 TEST(SceneModelOverrides, KindsAttributesAndValuesAreCheckedAtTheirLine) {
   EXPECT_EQ(error_of(kModel + "model_overrides:\n  bar: {x: {stiffness: 1}}\n"),
             "t.yaml:3: error: unknown model element kind 'bar' in 'model_overrides.bar' (known: link, joint, loop, spring_damper, bump_stop, "
-            "antiroll_bar, tire)");
+            "antiroll_bar, tire, joint_spring)");
   EXPECT_EQ(error_of(kModel + "model_overrides:\n  bump_stop:\n    fl: {stiffnes: 1}\n"),
             "t.yaml:4: error: unknown attribute 'stiffnes' of bump_stop in 'model_overrides.bump_stop.fl.stiffnes' (known: stiffness, min_length, "
             "max_length, predecessor_xyz, successor_xyz)");
