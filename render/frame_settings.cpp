@@ -6,97 +6,37 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <set>
-#include <sstream>
 
 namespace loopsim::render {
 
-namespace {
-
-struct Reader {
-  const RenderSettings& r;
-  SourceLocation where;
-
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw InputError(where, "render." + key + " " + what);
-  }
-
-  double number(const std::string& key, const std::string& text) const {
-    char* end = nullptr;
-    const double v = std::strtod(text.c_str(), &end);
-    if (end == text.c_str() || *end != '\0' || !std::isfinite(v)) fail(key, "must be a number, not '" + text + "'");
-    return v;
-  }
-
-  Vec3 vec3(const std::string& key, std::string text) const {
-    for (char& c : text)
-      if (c == '[' || c == ']' || c == ',') c = ' ';
-    std::istringstream in(text);
-    Vec3 v;
-    std::string a, b, c, extra;
-    if (!(in >> a >> b >> c) || (in >> extra)) fail(key, "must be a list of 3 numbers");
-    v << number(key, a), number(key, b), number(key, c);
-    return v;
-  }
-
-  bool boolean(const std::string& key, const std::string& text) const {
-    if (text == "true") return true;
-    if (text == "false") return false;
-    fail(key, "must be true or false, not '" + text + "'");
-  }
-};
-
-}  // namespace
-
-FrameSettings frame_settings(const RenderSettings& render, const std::string& scene_file) {
+FrameSettings frame_settings(const RenderSettings& r) {
   FrameSettings s;
-  Reader rd{render, render.where.file.empty() ? SourceLocation{scene_file, 0} : render.where};
-  static const std::set<std::string> known{"fps", "width", "height", "camera.mode", "camera.position", "camera.target",
-                                           "camera.fov", "camera.link", "camera.offset", "camera.radius", "camera.height",
-                                           "camera.period", "overlay.time", "overlay.channel", "shadows", "level_of_detail", "ground",
-                                           "ground_height", "samples", "compression", "up"};
-  for (const auto& [key, value] : render.values) {
-    if (!known.count(key)) rd.fail(key, "is not a render setting (known: fps, width, height, camera.{mode, position, target, fov, link, offset, radius, height, period}, overlay.{time, channel}, shadows, level_of_detail, ground, ground_height, samples, compression, up)");
-    if (key == "fps") s.fps = rd.number(key, value);
-    else if (key == "width") s.options.width = static_cast<int>(rd.number(key, value));
-    else if (key == "height") s.options.height = static_cast<int>(rd.number(key, value));
-    else if (key == "camera.mode") {
-      if (value == "fixed") s.mode = FrameSettings::CameraMode::Fixed;
-      else if (value == "follow") s.mode = FrameSettings::CameraMode::Follow;
-      else if (value == "orbit") s.mode = FrameSettings::CameraMode::Orbit;
-      else rd.fail(key, "must be fixed, follow or orbit, not '" + value + "'");
-    } else if (key == "camera.position") {
-      s.camera.eye = rd.vec3(key, value);
-      s.camera_placed = true;
-    } else if (key == "camera.target") {
-      s.camera.target = rd.vec3(key, value);
-      s.camera_placed = true;
-    }
-    else if (key == "camera.fov") s.camera.fov_deg = rd.number(key, value);
-    else if (key == "camera.link") s.follow_link = value;
-    else if (key == "camera.offset") s.offset = rd.vec3(key, value);
-    else if (key == "camera.radius") s.orbit_radius = rd.number(key, value);
-    else if (key == "camera.height") s.orbit_height = rd.number(key, value);
-    else if (key == "camera.period") s.orbit_period = rd.number(key, value);
-    else if (key == "overlay.time") s.overlay_time = rd.boolean(key, value);
-    else if (key == "overlay.channel") s.overlay_channel = value;
-    else if (key == "shadows") s.options.shadows = rd.boolean(key, value);
-    else if (key == "level_of_detail") s.options.level_of_detail = rd.boolean(key, value);
-    else if (key == "ground") s.options.ground = rd.boolean(key, value);
-    else if (key == "ground_height") s.options.ground_height = rd.number(key, value);
-    else if (key == "samples") s.options.samples = static_cast<int>(rd.number(key, value));
-    else if (key == "compression") s.compression = static_cast<int>(rd.number(key, value));
-    else if (key == "up") s.camera.up = rd.vec3(key, value);
+  s.fps = r.fps;
+  s.options.width = r.width;
+  s.options.height = r.height;
+  s.options.shadows = r.shadows;
+  s.options.level_of_detail = r.level_of_detail;
+  s.options.ground = r.ground;
+  s.options.ground_height = r.ground_height;
+  s.options.samples = r.samples;
+  switch (r.camera_mode) {
+    case RenderSettings::CameraMode::Fixed: s.mode = FrameSettings::CameraMode::Fixed; break;
+    case RenderSettings::CameraMode::Follow: s.mode = FrameSettings::CameraMode::Follow; break;
+    case RenderSettings::CameraMode::Orbit: s.mode = FrameSettings::CameraMode::Orbit; break;
   }
-  if (!(s.fps > 0)) rd.fail("fps", "must be positive");
-  if (s.options.width < 16 || s.options.height < 16 || s.options.width > 8192 || s.options.height > 8192)
-    rd.fail("width", "and render.height must be between 16 and 8192 pixels");
-  if (!(s.camera.fov_deg > 1 && s.camera.fov_deg < 179)) rd.fail("camera.fov", "must be between 1 and 179 degrees");
-  if (s.mode == FrameSettings::CameraMode::Follow && s.follow_link.empty()) rd.fail("camera.link", "is needed by camera.mode follow");
-  if (s.mode == FrameSettings::CameraMode::Orbit && !(s.orbit_period > 0 && s.orbit_radius > 0))
-    rd.fail("camera.period", "and render.camera.radius must be positive for camera.mode orbit");
-  if (s.compression < 0 || s.compression > 9) rd.fail("compression", "must be a zlib level 0-9");
-  if (s.options.samples < 1) s.options.samples = 1;
+  if (r.camera_position) s.camera.eye = *r.camera_position;
+  if (r.camera_target) s.camera.target = *r.camera_target;
+  s.camera_placed = r.camera_position || r.camera_target;
+  s.camera.fov_deg = r.fov_deg;
+  s.camera.up = r.up;
+  s.follow_link = r.follow_link;
+  s.offset = r.follow_offset;
+  s.orbit_radius = r.orbit_radius;
+  s.orbit_height = r.orbit_height;
+  s.orbit_period = r.orbit_period;
+  s.overlay_time = r.overlay_time;
+  s.overlay_channel = r.overlay_channel;
+  s.compression = r.compression;
   return s;
 }
 

@@ -1,24 +1,5 @@
-// The scene's `render` block, read into typed settings:
-//
-//   render:
-//     enabled: true
-//     fps: 30                      # frames per second of simulated time (own clock)
-//     width: 640
-//     height: 480
-//     camera: {mode: fixed, position: [4, -4, 3], target: [0, 0, 0], fov: 45}   # without position and
-//     #  target: framing the model's bounding box in the first frame, seen from (4, -4, 3)
-//     #  mode: follow, link: chassis, offset: [-6, -3, 2.5]   eye = link origin + offset (world axes),
-//     #                                                       looking at the link origin
-//     #  mode: orbit, target: [0, 0, 0], radius: 5, height: 2, period: 10   (s per revolution)
-//     overlay: {time: true, channel: crank_pivot.qd}   # a joints.csv column, drawn in a corner
-//     shadows: true
-//     ground: true                 # checker ground plane at z = ground_height
-//     ground_height: 0.0
-//     samples: 4                   # MSAA
-//     compression: 1               # zlib level of the PNG frames
-//     up: [0, 0, 1]                # world up for the camera
-//
-// Unknown keys and malformed values are InputErrors at the render block's line.
+// The renderer's side of the scene's `render` block (model/scene.hpp, RenderSettings, read and
+// checked with the scene): the options and camera it gives the renderer, and the camera's motion.
 #pragma once
 
 #include <limits>
@@ -47,7 +28,8 @@ struct FrameSettings {
   int compression = 1;
 };
 
-FrameSettings frame_settings(const RenderSettings& render, const std::string& scene_file);
+// The frame settings of a scene's render block (checked when the scene was read: no errors here).
+FrameSettings frame_settings(const RenderSettings& render);
 
 // `base` moved to look at the centre of the box [lo, hi] from the default direction (4, -4, 3),
 // as far back as makes the box's bounding sphere fit the vertical and horizontal fields of view

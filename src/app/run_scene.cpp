@@ -112,7 +112,7 @@ RunOutcome run_scene(const RunRequest& o) {
     if (scene->render.enabled) {
 #if LOOPSIM_WITH_RENDER
       // The frames a scene implies are bounded like its steps and rows (scene.hpp, LimitSettings).
-      const double fps = render::frame_settings(scene->render, scene->file).fps;
+      const double fps = scene->render.fps;
       const double frames = scene->duration * fps + 1;
       if (!(frames <= scene->limits.max_frames)) {
         std::ostringstream m;
@@ -190,7 +190,7 @@ RunOutcome run_scene(const RunRequest& o) {
   std::unique_ptr<FrameWriter> frames;
   if (scene->render.enabled) {
     try {
-      const render::FrameSettings fs_settings = render::frame_settings(scene->render, scene->file);
+      const render::FrameSettings fs_settings = render::frame_settings(scene->render);
       frames = std::make_unique<FrameWriter>(*model, fs_settings, dir);
       sinks.push_back(std::make_unique<FrameSink>(*model, *frames, fs_settings.fps, fs_settings.overlay_channel));
     } catch (const InputError& e) {
@@ -278,7 +278,7 @@ RunOutcome run_scene(const RunRequest& o) {
     try {
       frames->finish();
       frames_note = std::to_string(frames->frames()) + " frames in " + frames->folder().string() + "/";
-      if (o.video && r.ok) frames_note += "; " + write_video(dir, render::frame_settings(scene->render, scene->file).fps);
+      if (o.video && r.ok) frames_note += "; " + write_video(dir, scene->render.fps);
     } catch (const std::exception& e) {
       lost(e.what());
     }

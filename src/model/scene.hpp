@@ -148,9 +148,46 @@ struct OutputSettings {
   SourceLocation every_where;          // the key's line (where until given)
 };
 
+// `render`: frames of the run (render/frame_settings.hpp turns these into the renderer's options
+// and camera). Every value is checked where the scene is read, at its key's line.
+//
+//   render:
+//     enabled: true
+//     fps: 30                      # frames per second of simulated time (own clock)
+//     width: 640                   # 16 .. 8192 pixels
+//     height: 480
+//     camera: {mode: fixed, position: [4, -4, 3], target: [0, 0, 0], fov: 45}   # without position and
+//     #  target: framing the model's bounding box in the first frame, seen from (4, -4, 3)
+//     #  mode: follow, link: chassis, offset: [-6, -3, 2.5]   eye = link origin + offset (world axes),
+//     #                                                       looking at the link origin
+//     #  mode: orbit, target: [0, 0, 0], radius: 5, height: 2, period: 10   (s per revolution)
+//     overlay: {time: true, channel: crank_pivot.qd}   # a joints.csv column, drawn in a corner
+//     shadows: true
+//     level_of_detail: true        # simplified meshes where the difference is below half a pixel
+//     ground: true                 # checker ground plane at z = ground_height
+//     ground_height: 0.0
+//     samples: 1                   # MSAA samples
+//     compression: 1               # zlib level of the PNG frames, 0 .. 9
+//     up: [0, 0, 1]                # world up for the camera
+// Nested maps and dotted keys (camera.fov: 40) are the same setting.
 struct RenderSettings {
+  enum class CameraMode { Fixed, Follow, Orbit };
   bool enabled = false;
-  std::map<std::string, std::string> values;  // other keys, kept as text for the renderer
+  double fps = 30.0;
+  int width = 640, height = 480;
+  CameraMode camera_mode = CameraMode::Fixed;
+  std::optional<Vec3> camera_position, camera_target;
+  double fov_deg = 45.0;               // vertical field of view
+  Vec3 up = Vec3::UnitZ();
+  std::string follow_link;             // camera.link
+  Vec3 follow_offset{-4.0, -4.0, 2.5}; // camera.offset
+  double orbit_radius = 5.0, orbit_height = 2.0, orbit_period = 10.0;
+  bool overlay_time = true;
+  std::string overlay_channel;         // "<joint>.q" or "<joint>.qd"
+  bool shadows = true, level_of_detail = true, ground = true;
+  double ground_height = 0.0;
+  int samples = 1;
+  int compression = 1;
   SourceLocation where;
 };
 

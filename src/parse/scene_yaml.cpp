@@ -785,9 +785,57 @@ class Reader {
 
   RenderSettings render(const Field& f) const {
     RenderSettings r;
-    const Map m = map(f, nullptr, "a map of render settings");
-    if (const Entry* enabled = m.find("enabled")) r.enabled = boolean(enabled->value);
-    flatten(m, "", r.values);
+    static const Keys known = {"enabled", "fps", "width", "height", "camera.mode", "camera.position", "camera.target", "camera.fov",
+                               "camera.link", "camera.offset", "camera.radius", "camera.height", "camera.period", "overlay.time",
+                               "overlay.channel", "shadows", "level_of_detail", "ground", "ground_height", "samples",
+                               "compression", "up"};
+    std::vector<std::pair<std::string, Entry>> settings;
+    flatten(map(f, nullptr, "a map of render settings"), "", settings);
+    const Entry* mode_entry = nullptr;
+    for (const auto& [key, e] : settings) {
+      if (!contains(known, key)) fail(e.key, "unknown key " + quote(e.key.path) + " (known: " + join(known) + ")");
+      const Field& v = e.value;
+      if (key == "enabled") r.enabled = boolean(v);
+      else if (key == "fps") r.fps = number(v, Bound::positive);
+      else if (key == "width" || key == "height") {
+        const int n = positive_integer(v);
+        if (n < 16 || n > 8192) fail(v, quote(v.path) + " must be between 16 and 8192 pixels, not " + std::to_string(n));
+        (key == "width" ? r.width : r.height) = n;
+      } else if (key == "camera.mode") {
+        mode_entry = &e;
+        const std::string m = choice(v, "camera mode", {"fixed", "follow", "orbit"});
+        r.camera_mode = m == "fixed" ? RenderSettings::CameraMode::Fixed
+                        : m == "follow" ? RenderSettings::CameraMode::Follow
+                                        : RenderSettings::CameraMode::Orbit;
+      } else if (key == "camera.position") r.camera_position = vec3(v);
+      else if (key == "camera.target") r.camera_target = vec3(v);
+      else if (key == "camera.fov") {
+        r.fov_deg = number(v);
+        if (!(r.fov_deg > 1 && r.fov_deg < 179)) fail(v, quote(v.path) + " must be between 1 and 179 degrees, not " + yaml_text(v.node));
+      } else if (key == "camera.link") r.follow_link = text(v, "a link name");
+      else if (key == "camera.offset") r.follow_offset = vec3(v);
+      else if (key == "camera.radius") r.orbit_radius = number(v, Bound::positive);
+      else if (key == "camera.height") r.orbit_height = number(v);
+      else if (key == "camera.period") r.orbit_period = number(v, Bound::positive);
+      else if (key == "overlay.time") r.overlay_time = boolean(v);
+      else if (key == "overlay.channel") r.overlay_channel = text(v, "a joints.csv column (JOINT.q or JOINT.qd)");
+      else if (key == "shadows") r.shadows = boolean(v);
+      else if (key == "level_of_detail") r.level_of_detail = boolean(v);
+      else if (key == "ground") r.ground = boolean(v);
+      else if (key == "ground_height") r.ground_height = number(v);
+      else if (key == "samples") r.samples = positive_integer(v);
+      else if (key == "compression") {
+        int level = -1;
+        if (!v.node.IsScalar() || !YAML::convert<int>::decode(v.node, level) || level < 0 || level > 9)
+          fail_type(v, "a zlib level 0 .. 9");
+        r.compression = level;
+      } else if (key == "up") {
+        r.up = vec3(v);
+        if (!(r.up.norm() > 0)) fail(v, quote(v.path) + " must not be the zero vector");
+      }
+    }
+    if (r.camera_mode == RenderSettings::CameraMode::Follow && r.follow_link.empty())
+      fail(mode_entry->value, "render.camera.mode follow needs render.camera.link (the link the camera follows)");
     return r;
   }
 
@@ -862,14 +910,17 @@ class Reader {
   }
 
   // Render settings other than 'enabled' as text under dotted keys ("camera.position").
-  void flatten(const Map& m, const std::string& prefix, std::map<std::string, std::string>& values) const {
+  // The render block's settings by dotted key: nested maps and dotted keys ("camera.fov") alike.
+  void flatten(const Map& m, const std::string& prefix, std::vector<std::pair<std::string, Entry>>& out) const {
     for (const Entry& e : m.entries) {
       const std::string key = prefix + e.name();
-      if (key == "enabled") continue;
-      if (e.value.node.IsMap())
-        flatten(map(e.value, nullptr, "a map"), key + ".", values);
-      else if (!values.emplace(key, yaml_text(e.value.node)).second)
-        fail(e.key, "duplicate key " + quote(e.key.path));
+      if (e.value.node.IsMap()) {
+        flatten(map(e.value, nullptr, "a map"), key + ".", out);
+        continue;
+      }
+      for (const auto& [k, first] : out)
+        if (k == key) fail(e.key, "duplicate key " + quote(e.key.path));
+      out.emplace_back(key, e);
     }
   }
 };

@@ -312,7 +312,7 @@ PYBIND11_MODULE(_core, m) {
             throw std::runtime_error(kRenderNotBuilt);  // RuntimeError in Python
 #else
             const Scene& scene = s.loaded->scene;
-            if (!s.frame) s.frame = render::frame_settings(scene.render, scene.file);
+            if (!s.frame) s.frame = render::frame_settings(scene.render);
             render::FrameSettings& f = *s.frame;
             if (width > 0 && height > 0 && (width != f.options.width || height != f.options.height)) {
               f.options.width = width;

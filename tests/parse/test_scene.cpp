@@ -116,10 +116,11 @@ TEST(Scene, FullFileFillsEveryField) {
   EXPECT_TRUE(same(o.where, at(26)));
 
   EXPECT_TRUE(s.render.enabled);
-  EXPECT_EQ(
-      s.render.values,
-      (std::map<std::string, std::string>{
-          {"width", "640"}, {"camera.position", "[1, 2, 3]"}, {"camera.target.z", "0.5"}, {"title", "four bar"}}));
+  EXPECT_EQ(s.render.width, 640);
+  EXPECT_EQ(s.render.height, 480) << "the default";
+  EXPECT_EQ(s.render.camera_position, Vec3(1, 2, 3));
+  EXPECT_EQ(s.render.camera_target, Vec3(0, 0, 0.5));
+  EXPECT_EQ(s.render.fov_deg, 30.0) << "a dotted key is the nested setting";
   EXPECT_TRUE(same(s.render.where, at(34)));
 }
 
@@ -147,7 +148,8 @@ TEST(Scene, OmittedKeysKeepTheirDefaults) {
   EXPECT_FALSE(s.outputs.all_joints);
   EXPECT_TRUE(s.outputs.points.empty());
   EXPECT_FALSE(s.render.enabled);
-  EXPECT_TRUE(s.render.values.empty());
+  EXPECT_EQ(s.render.fps, 30.0);
+  EXPECT_FALSE(s.render.camera_position.has_value());
   // Sections the file lacks are located at the file, line 0.
   EXPECT_EQ(s.solver.where.prefix(), "t.yaml:0");
   EXPECT_EQ(s.effects_where.prefix(), "t.yaml:0");
@@ -286,6 +288,33 @@ const std::vector<ErrorCase> kErrorCases = {
      "'render.enabled' must be true or false, not 'maybe'"},
     {"RenderFlattenedTwice", kModel + "render:\n  camera.fov: 40\n  camera:\n    fov: 50\n", 5,
      "duplicate key 'render.camera.fov'"},
+    // Every render setting is checked here, at its key's line (the renderer gets typed values).
+    {"RenderUnknownKey", kModel + "render:\n  enabled: true\n  title: four bar\n", 4,
+     "unknown key 'render.title' (known: enabled, fps, width, height, camera.mode, camera.position, camera.target, camera.fov, "
+     "camera.link, camera.offset, camera.radius, camera.height, camera.period, overlay.time, overlay.channel, shadows, "
+     "level_of_detail, ground, ground_height, samples, compression, up)"},
+    {"RenderUnknownNestedKey", kModel + "render:\n  camera:\n    target:\n      z: 0.5\n", 5,
+     "unknown key 'render.camera.target.z' (known: enabled, fps, width, height, camera.mode, camera.position, camera.target, "
+     "camera.fov, camera.link, camera.offset, camera.radius, camera.height, camera.period, overlay.time, overlay.channel, "
+     "shadows, level_of_detail, ground, ground_height, samples, compression, up)"},
+    {"RenderFpsZero", kModel + "render:\n  fps: 0\n", 3, "'render.fps' must be a positive number, not '0'"},
+    {"RenderWidthTooSmall", kModel + "render:\n  enabled: false\n  width: 8\n", 4,
+     "'render.width' must be between 16 and 8192 pixels, not 8"},
+    {"RenderHeightNotAnInteger", kModel + "render: {height: 480.5}\n", 2, "'render.height' must be a positive integer, not '480.5'"},
+    {"RenderFovOutOfRange", kModel + "render:\n  camera: {fov: 180}\n", 3,
+     "'render.camera.fov' must be between 1 and 179 degrees, not 180"},
+    {"RenderUnknownCameraMode", kModel + "render:\n  camera.mode: chase\n", 3,
+     "unknown camera mode 'chase' in 'render.camera.mode' (known: fixed, follow, orbit)"},
+    {"RenderFollowWithoutLink", kModel + "render:\n  fps: 25\n  camera: {mode: follow}\n", 4,
+     "render.camera.mode follow needs render.camera.link (the link the camera follows)"},
+    {"RenderOrbitPeriodZero", kModel + "render:\n  camera: {mode: orbit, period: 0}\n", 3,
+     "'render.camera.period' must be a positive number, not '0'"},
+    {"RenderCompressionOutOfRange", kModel + "render:\n  compression: 10\n", 3,
+     "'render.compression' must be a zlib level 0 .. 9, not '10'"},
+    {"RenderSamplesZero", kModel + "render:\n  samples: 0\n", 3, "'render.samples' must be a positive integer, not '0'"},
+    {"RenderUpZero", kModel + "render:\n  up: [0, 0, 0]\n", 3, "'render.up' must not be the zero vector"},
+    {"RenderShadowsNotABool", kModel + "render:\n  shadows: sometimes\n", 3,
+     "'render.shadows' must be true or false, not 'sometimes'"},
     // values shown on one line
     {"MultiLineValue", kModel + "duration: |\n  one\n  two\n", 2,
      "'duration' must be a positive number, not 'one\\ntwo\\n'"},
@@ -343,7 +372,7 @@ TEST(SceneOverride, CreatesKnownKeysAndSections) {
   EXPECT_EQ(s.hold, std::vector<std::string>{"crank"});
   ASSERT_EQ(s.outputs.points.size(), 1u);
   EXPECT_EQ(s.outputs.points[0].link, "crank");
-  EXPECT_EQ(s.render.values.at("camera.fov"), "30");
+  EXPECT_EQ(s.render.fov_deg, 30.0);
   EXPECT_EQ(s.model, "/scenes/other.urdf") << "relative to the scene file, like the file's own value";
   EXPECT_EQ(s.model_where.prefix(), "--set:0");
 }

@@ -36,6 +36,5 @@ render:
   width: 640
   camera:
     position: [1, 2, 3]
-    target:
-      z: 0.5
-  title: "four bar"
+    target: [0, 0, 0.5]
+  camera.fov: 30
