@@ -84,7 +84,7 @@ int run(const Options& o) {
     const Scene scene = parse_scene_file((dir / "scene.yaml").string(), sets);
     Diagnostics diag;
     const Model model = load_model(scene.model, scene_model_options(scene, o.package_path), diag);
-    const render::FrameSettings settings = render::frame_settings(scene.render, scene.file);
+    const render::FrameSettings settings = render::frame_settings(scene.render);
     const Table bodies = read_csv(dir / "bodies.csv");
     // Columns of each link (x, y, z, qw, qx, qy, qz), or -1 for ground links (poses from the model).
     std::vector<int> col(model.links.size(), -1);
