@@ -27,6 +27,7 @@ add_library(loopsim_core
   solver/gram_rank.cpp
   solver/integrators.cpp
   solver/kkt.cpp
+  solver/block_ldlt.cpp
   solver/projection.cpp
   solver/dynamics.cpp
   dynamics/effects.cpp
