@@ -34,8 +34,9 @@ constexpr std::array<std::pair<IntegratorKind, const char*>, 4> kIntegrators{{{I
                                                                               {IntegratorKind::Dopri5, "dopri5"},
                                                                               {IntegratorKind::Abm, "abm"},
                                                                               {IntegratorKind::Implicit, "implicit"}}};
-constexpr std::array<std::pair<LinearSolverKind, const char*>, 2> kLinear{
-    {{LinearSolverKind::Augmented, "kkt"}, {LinearSolverKind::Schur, "schur"}}};
+constexpr std::array<std::pair<LinearSolverKind, const char*>, 3> kLinear{{{LinearSolverKind::Augmented, "kkt"},
+                                                                           {LinearSolverKind::AugmentedSimplicial, "kkt-simplicial"},
+                                                                           {LinearSolverKind::Schur, "schur"}}};
 
 }  // namespace
 

@@ -13,12 +13,14 @@ namespace loopsim {
 // local parametrization (17-a, 21-a), Baumgarte stabilization, or nothing (drift measured).
 enum class Method { Mlp, Lp, Baumgarte, None };
 enum class IntegratorKind { Rk4, Dopri5, Abm, Implicit };
-// The KKT factorization: the augmented system (AMD-ordered LDLᵀ, "kkt") or the Schur complement.
-enum class LinearSolverKind { Augmented, Schur };
+// The KKT factorization (solver/kkt.hpp): the augmented system in its fixed elimination order,
+// factored by the block LDLᵀ ("kkt") or by Eigen's SimplicialLDLT ("kkt-simplicial", the same
+// factorization entry by entry: kept to compare against), or the Schur complement ("schur").
+enum class LinearSolverKind { Augmented, AugmentedSimplicial, Schur };
 
 const char* to_string(Method m);
 const char* to_string(IntegratorKind k);
-const char* to_string(LinearSolverKind k);  // "kkt" | "schur"
+const char* to_string(LinearSolverKind k);  // "kkt" | "kkt-simplicial" | "schur"
 
 // By name; nullopt for a name that is none of them.
 std::optional<Method> method_from_name(std::string_view name);

@@ -83,8 +83,26 @@ std::vector<int> kkt_elimination_order(const Model& model) {
   return perm;
 }
 
+std::vector<int> kkt_block_starts(const Model& model, const std::vector<int>& perm) {
+  const int n = model.ngc(), m = model.ncn();
+  // Of each factored position: its body (≥ 0), or its row's owner (< 0: −2 − (owner + m)).
+  std::vector<int> owner_at(n + m, 0);
+  for (int i = 0; i < n; ++i) owner_at[perm[i]] = i / 6;
+  for (int r = 0; r < m; ++r) owner_at[perm[n + r]] = -2 - (model.row_owner_joint[r] + m);
+  std::vector<int> starts{0};
+  for (int i = 1; i < n + m; ++i)
+    if (owner_at[i] != owner_at[i - 1]) starts.push_back(i);
+  if (n + m > 0) starts.push_back(n + m);
+  return starts;
+}
+
 KktSolver::KktSolver(const Model& model, LinearSolverKind kind)
-    : model_(model), kind_(kind), n_(model.ngc()), m_(model.ncn()) {
+    : model_(model),
+      kind_(kind),
+      n_(model.ngc()),
+      m_(model.ncn()),
+      augmented_(kind != LinearSolverKind::Schur),
+      block_(kind == LinearSolverKind::Augmented) {
   for (const Body& b : model.bodies) {
     Eigen::Matrix<double, 6, 6> M = Eigen::Matrix<double, 6, 6>::Zero();
     M.topLeftCorner<3, 3>() = b.mass * Mat3::Identity();
@@ -108,7 +126,7 @@ KktSolver::KktSolver(const Model& model, LinearSolverKind kind)
   w_rotation_ = w_translation_ / (L * L);
 
   std::vector<Eigen::Triplet<double>> t;
-  if (kind_ == LinearSolverKind::Augmented) perm_ = kkt_elimination_order(model);
+  if (augmented_) perm_ = kkt_elimination_order(model);
   // Entry (i, j) of the augmented matrix, stored in the upper triangle of the permuted matrix:
   // with the natural ordering, SimplicialLDLT factorizes a column-major upper triangle in place
   // (a lower one it would first copy into upper form, 5 % of the J-turn's time).
@@ -116,7 +134,7 @@ KktSolver::KktSolver(const Model& model, LinearSolverKind kind)
     const int a = perm_[i], b = perm_[j];
     return std::pair<int, int>{std::min(a, b), std::max(a, b)};
   };
-  if (kind_ == LinearSolverKind::Augmented) {
+  if (augmented_) {
     auto add = [&](int i, int j) {
       const auto [r, c] = at(i, j);
       t.emplace_back(r, c, 0.0);
@@ -147,13 +165,24 @@ KktSolver::KktSolver(const Model& model, LinearSolverKind kind)
     for (int r = 0; r < m_; ++r) t.emplace_back(r, r, 0.0);
     K_.resize(m_, m_);
   }
-  K_.setFromTriplets(t.begin(), t.end());  // duplicates summed: the pattern is the union
-  K_.makeCompressed();
+  if (block_) {
+    // The block LDLᵀ (kkt_block_starts); its pattern is the lower triangle: (c, r).
+    std::vector<std::pair<int, int>> lower;
+    lower.reserve(t.size());
+    for (const auto& e : t) lower.emplace_back(e.col(), e.row());
+    block_ldlt_.analyze(kkt_block_starts(model, perm_), lower);
+    kv_ = block_ldlt_.values();
+  } else {
+    K_.setFromTriplets(t.begin(), t.end());  // duplicates summed: the pattern is the union
+    K_.makeCompressed();
+    kv_ = K_.valuePtr();
+  }
   auto index = [&](int i, int j) {
-    const auto [r, c] = kind_ == LinearSolverKind::Augmented ? at(i, j) : std::pair<int, int>{i, j};
+    const auto [r, c] = augmented_ ? at(i, j) : std::pair<int, int>{i, j};
+    if (block_) return block_ldlt_.index(c, r);
     return static_cast<int>(&K_.coeffRef(r, c) - K_.valuePtr());
   };
-  if (kind_ == LinearSolverKind::Augmented) {
+  if (augmented_) {
     for (int r = 0; r < m_; ++r)
       for (int k = model.row_ptr[r]; k < model.row_ptr[r + 1]; ++k)
         for (int c = 0; c < 6; ++c) j_to_k_.push_back(index(n_ + r, 6 * model.row_bodies[k] + c));
@@ -164,7 +193,7 @@ KktSolver::KktSolver(const Model& model, LinearSolverKind kind)
         for (int r = c; r < 6; ++r)
           if (r == c || (r >= 3 && c >= 3)) {
             const int k = index(6 * b + r, 6 * b + c);
-            K_.valuePtr()[k] = M_[b](r, c) + (r == c ? rho_ : 0.0);
+            kv_[k] = M_[b](r, c) + (r == c ? rho_ : 0.0);
           }
   } else {
     for (auto& p : schur_pairs_) p.k = index(p.row_a, p.row_b);
@@ -186,12 +215,14 @@ KktSolver::KktSolver(const Model& model, LinearSolverKind kind)
     for (int k = model.row_ptr[r]; k < model.row_ptr[r + 1]; ++k) ++rows_on_body[model.row_bodies[k]];
   }
   for (int b = 0; b < model.nb(); ++b) body_residual_gamma_.push_back(numerics::gamma(6 + rows_on_body[b] + 1));
-  if (kind_ == LinearSolverKind::Augmented)
+  if (block_)
+    ;  // analyzed above
+  else if (augmented_)
     ldlt_kkt_.analyzePattern(K_);
   else
     ldlt_schur_.analyzePattern(K_);
-  rhs_.resize(K_.rows());
-  sol_.resize(K_.rows());
+  rhs_.resize(augmented_ ? n_ + m_ : m_);
+  sol_.resize(augmented_ ? n_ + m_ : m_);
 }
 
 void KktSolver::set_active_rows(const std::vector<char>& active) { active_ = active; }
@@ -224,8 +255,8 @@ bool KktSolver::factorize(const RowSparse& J, Regularization regularization) {
   const double tiny = std::max(largest, 1e-300) * numerics::kUnitRoundoff;
   for (int r = 0; r < m_; ++r)
     delta_[r] = (release ? numerics::kReleaseThreshold : row_exact_threshold_[r]) * std::max(delta_[r], tiny);
-  double* kv = K_.valuePtr();
-  if (kind_ == LinearSolverKind::Augmented) {
+  double* kv = kv_;
+  if (augmented_) {
     for (size_t k = 0; k < j_to_k_.size(); ++k) kv[j_to_k_[k]] = active_[k_row_[k]] ? jv[k] : 0.0;
     for (int r = 0; r < m_; ++r) kv[dual_diag_[r]] = active_[r] ? -delta_[r] : -1.0;
   } else {
@@ -239,7 +270,8 @@ bool KktSolver::factorize(const RowSparse& J, Regularization regularization) {
     }
     for (int r = 0; r < m_; ++r) kv[dual_diag_[r]] += active_[r] ? delta_[r] : 1.0;
   }
-  if (kind_ == LinearSolverKind::Augmented) {
+  if (block_) return block_ldlt_.factorize();
+  if (augmented_) {
     ldlt_kkt_.factorize(K_);
     return ldlt_kkt_.info() == Eigen::Success;
   }
@@ -247,13 +279,40 @@ bool KktSolver::factorize(const RowSparse& J, Regularization regularization) {
   return ldlt_schur_.info() == Eigen::Success;
 }
 
+MatX KktSolver::regularized_matrix() const {
+  if (!augmented_) return MatX();
+  const int N = n_ + m_;
+  MatX A = MatX::Zero(N, N);
+  std::vector<int> inv(N);
+  for (int i = 0; i < N; ++i) inv[perm_[i]] = i;
+  if (block_) {
+    for (int j = 0; j < N; ++j)
+      for (int i = j; i < N; ++i) {
+        const int k = block_ldlt_.index(i, j);
+        if (k >= 0) A(inv[i], inv[j]) = A(inv[j], inv[i]) = block_ldlt_.values()[k];
+      }
+  } else {
+    for (int c = 0; c < K_.outerSize(); ++c)
+      for (ColSparse::InnerIterator it(K_, c); it; ++it) A(inv[it.row()], inv[c]) = A(inv[c], inv[it.row()]) = it.value();
+  }
+  return A;
+}
+
+VecX KktSolver::pivots() const {
+  if (!augmented_) return VecX();
+  const VecX& D = block_ ? block_ldlt_.vectorD() : ldlt_kkt_.vectorD();
+  VecX out(n_ + m_);
+  for (int i = 0; i < n_ + m_; ++i) out(i) = D(perm_[i]);
+  return out;
+}
+
 int KktSolver::weakest_row(double* ratio) const {
   int worst = -1;
   double best = std::numeric_limits<double>::infinity();
-  const VecX& D = kind_ == LinearSolverKind::Augmented ? ldlt_kkt_.vectorD() : ldlt_schur_.vectorD();
+  const VecX& D = block_ ? block_ldlt_.vectorD() : augmented_ ? ldlt_kkt_.vectorD() : ldlt_schur_.vectorD();
   for (int r = 0; r < m_; ++r) {
     if (!active_[r]) continue;
-    const int at = kind_ == LinearSolverKind::Augmented ? perm_[n_ + r] : ldlt_schur_.permutationP().indices()(r);
+    const int at = augmented_ ? perm_[n_ + r] : ldlt_schur_.permutationP().indices()(r);
     const double theta = regularization_ == Regularization::Release ? numerics::kReleaseThreshold : row_exact_threshold_[r];
     const double relative = std::abs(D(at)) * theta / delta_[r];
     if (relative < best) {
@@ -301,10 +360,15 @@ void KktSolver::residual(const VecX& a, const VecX& b, const VecX& x, const VecX
 }
 
 void KktSolver::solve_regularized(const VecX& a, const VecX& b, VecX& x, VecX& y) {
-  if (kind_ == LinearSolverKind::Augmented) {
+  if (augmented_) {
     for (int i = 0; i < n_; ++i) rhs_(perm_[i]) = a(i);
     for (int r = 0; r < m_; ++r) rhs_(perm_[n_ + r]) = b(r);
-    sol_ = ldlt_kkt_.solve(rhs_);
+    if (block_) {
+      block_ldlt_.solve(rhs_.data());
+      sol_.swap(rhs_);
+    } else {
+      sol_ = ldlt_kkt_.solve(rhs_);
+    }
     x.resize(n_);
     y.resize(m_);
     for (int i = 0; i < n_; ++i) x(i) = sol_(perm_[i]);

@@ -4,7 +4,7 @@
 //     [ Φ_q  0   ] [ y ] = [ b ]          M = diag(m_i I₃, J'_i) constant, Φ_q (ncn × 6nb) sparse.
 //
 // Two factorizations, chosen by Scene solver.linear and compared in the benchmarks:
-//  * Augmented (kkt): the whole matrix, regularized to the quasi-definite
+//  * Augmented (kkt, and kkt-simplicial): the whole matrix, regularized to the quasi-definite
 //        [ M + ρI   Φ_qᵀ ]
 //        [ Φ_q     −δI   ]
 //    and factored LDLᵀ without pivoting (stable for quasi-definite matrices, Vanderbei 1995) in an
@@ -14,6 +14,14 @@
 //    that links it to bodies still to come (as a tree body carries the joint to its parent). Every
 //    pivot of a body is positive (M), every pivot of a row negative (a Schur complement), so δ only
 //    guards rank-deficient instants, and the work follows the number of joints.
+//    kkt factors it with BlockLdlt (block_ldlt.hpp): blocks are a body's six coordinates and each
+//    run of one joint's rows in that order (kkt_block_starts), the block structure and its updates
+//    fixed in the constructor, dense loops on small panels per factorization. kkt-simplicial
+//    factors the same matrix, entry for entry, with Eigen's SimplicialLDLT (natural ordering: the
+//    order above); kept to compare against. Both are the unpivoted LDLᵀ in the same order, so their
+//    pivots D (weakest_row) agree to rounding; on the J-turn the block path is 2.2× faster to
+//    factor and its channels differ from the simplicial path's by 5e-9 of their range, as much as
+//    a one-ulp change of the initial speed moves them (2.4e-9): kkt is the block path.
 //  * Schur: S = Φ_q M⁻¹ Φ_qᵀ + δI (pattern: rows sharing a body, fixed per model), LDLᵀ, then
 //    x = M⁻¹(a − Φ_qᵀ y). Simple, but all rows of the joints on one body couple densely in S.
 // The regularization keeps redundant rows (rank-deficient Φ_q) from breaking the factorization:
@@ -52,6 +60,7 @@
 
 #include "model/solver_settings.hpp"
 #include "dynamics/constraints.hpp"
+#include "solver/block_ldlt.hpp"
 #include "model/model.hpp"
 
 namespace loopsim {
@@ -61,6 +70,9 @@ enum class Regularization { Release, Exact };
 // The augmented system's elimination order (described above): perm[i] is the position of unknown
 // i (body coordinates 0..6nb-1, then rows) in the factored matrix.
 std::vector<int> kkt_elimination_order(const Model& model);
+// The blocks of the block LDLᵀ in that order (BlockLdlt::analyze's block_start): each body's six
+// coordinates, and each run of consecutive rows of one owner (joint or coupling).
+std::vector<int> kkt_block_starts(const Model& model, const std::vector<int>& perm);
 
 class KktSolver {
  public:
@@ -85,6 +97,12 @@ class KktSolver {
   long factorizations() const { return factorizations_; }
   long refinements() const { return refinements_; }
   LinearSolverKind kind() const { return kind_; }
+  // For tests and comparisons (augmented kinds only; allocate): the regularized matrix the last
+  // factorize() factored, dense, unknowns in natural order (coordinates, then rows); its pivots D
+  // per unknown in natural order; the elimination order (kkt_elimination_order).
+  MatX regularized_matrix() const;
+  VecX pivots() const;
+  const std::vector<int>& elimination_order() const { return perm_; }
 
  private:
   using ColSparse = Eigen::SparseMatrix<double>;
@@ -93,7 +111,11 @@ class KktSolver {
   int n_, m_;
   std::vector<Eigen::Matrix<double, 6, 6>> M_, Minv_;  // per body
   const RowSparse* J_ = nullptr;
+  bool augmented_ = false;                         // kkt or kkt-simplicial: the augmented matrix
+  bool block_ = false;                             // kkt: factored by BlockLdlt, not SimplicialLDLT
   ColSparse K_;                                    // augmented matrix or Schur complement (lower)
+  BlockLdlt block_ldlt_;                           // kkt: the augmented matrix and its factor
+  double* kv_ = nullptr;                           // the values j_to_k_ and dual_diag_ index
   std::vector<int> j_to_k_;                        // augmented: Φ_q value k -> K value index
   std::vector<int> dual_diag_;                     // K value indices of the −δ (or +δ) diagonal
   // Schur: for each body, the rows touching it and their slots; pairs mapped to K values.

@@ -230,7 +230,7 @@ const std::vector<ErrorCase> kErrorCases = {
     {"UnknownIntegrator", kModel + "solver:\n  integrator: rk5\n", 3,
      "unknown integrator 'rk5' in 'solver.integrator' (known: rk4, dopri5, abm, implicit)"},
     {"UnknownLinear", kModel + "solver:\n  linear: lu\n", 3,
-     "unknown linear solver 'lu' in 'solver.linear' (known: kkt, schur)"},
+     "unknown linear solver 'lu' in 'solver.linear' (known: kkt, kkt-simplicial, schur)"},
     {"ToleranceZero", kModel + "solver: {tolerance: 0}\n", 2, "'solver.tolerance' must be a positive number, not '0'"},
     {"StepNegative", kModel + "solver: {step: -1e-3}\n", 2, "'solver.step' must be a positive number, not '-1e-3'"},
     {"ProjectionToleranceZero", kModel + "solver: {projection_tolerance: 0.0}\n", 2,
@@ -550,7 +550,7 @@ namespace {
 TEST(SolverSettingsNames, EveryNameMapsToOneValueAndBack) {
   EXPECT_EQ(method_names(), (std::vector<std::string>{"mlp", "lp", "baumgarte", "none"}));
   EXPECT_EQ(integrator_names(), (std::vector<std::string>{"rk4", "dopri5", "abm", "implicit"}));
-  EXPECT_EQ(linear_solver_names(), (std::vector<std::string>{"kkt", "schur"}));
+  EXPECT_EQ(linear_solver_names(), (std::vector<std::string>{"kkt", "kkt-simplicial", "schur"}));
   for (const auto& n : method_names()) EXPECT_EQ(to_string(*method_from_name(n)), n);
   for (const auto& n : integrator_names()) EXPECT_EQ(to_string(*integrator_from_name(n)), n);
   for (const auto& n : linear_solver_names()) EXPECT_EQ(to_string(*linear_solver_from_name(n)), n);
