@@ -27,50 +27,30 @@ void subtract_product_fixed(double* dst, int ld, const double* A, const double* 
   }
 }
 
-void subtract_product(double* dst, int ld, const double* A, const double* B, int h, int s, int rows, int cols) {
-  switch (rows) {
-    case 1: return subtract_product_fixed<1>(dst, ld, A, B, h, s, cols);
-    case 2: return subtract_product_fixed<2>(dst, ld, A, B, h, s, cols);
-    case 3: return subtract_product_fixed<3>(dst, ld, A, B, h, s, cols);
-    case 4: return subtract_product_fixed<4>(dst, ld, A, B, h, s, cols);
-    case 5: return subtract_product_fixed<5>(dst, ld, A, B, h, s, cols);
-    case 6: return subtract_product_fixed<6>(dst, ld, A, B, h, s, cols);
-    default:
-      for (int c = 0; c < cols; ++c) {
-        double* col = dst + c * ld;
-        for (int p = 0; p < s; ++p) {
-          const double f = B[c + p * h];
-          const double* a = A + p * h;
-          for (int r = 0; r < rows; ++r) col[r] -= a[r] * f;
-        }
-      }
+// Calls f.template operator()<N>() for N = n when 1 ≤ n ≤ 6 (the block sizes that occur: a body's
+// six coordinates, a joint's ≤ 6 rows) and returns true; false otherwise (the generic loops then).
+template <int N = 1, class F>
+bool with_fixed(int n, F&& f) {
+  if constexpr (N > 6) {
+    return false;
+  } else {
+    if (n == N) {
+      f.template operator()<N>();
+      return true;
+    }
+    return with_fixed<N + 1>(n, f);
   }
 }
 
-// x_k −= Σ_i C(i, k) t_i over the rows below a panel's diagonal block, for its Cols columns at once:
-// Cols independent sums (a single dot product would be one chain of dependent additions).
-template <int Cols>
-void subtract_transposed_fixed(double* xj, const double* C, const double* t, int s, int h) {
-  double acc[Cols] = {};
-  for (int i = s; i < h; ++i)
-    for (int k = 0; k < Cols; ++k) acc[k] += C[i + k * h] * t[i];
-  for (int k = 0; k < Cols; ++k) xj[k] -= acc[k];
-}
-
-void subtract_transposed(double* xj, const double* C, const double* t, int s, int h) {
-  switch (s) {
-    case 1: return subtract_transposed_fixed<1>(xj, C, t, s, h);
-    case 2: return subtract_transposed_fixed<2>(xj, C, t, s, h);
-    case 3: return subtract_transposed_fixed<3>(xj, C, t, s, h);
-    case 4: return subtract_transposed_fixed<4>(xj, C, t, s, h);
-    case 5: return subtract_transposed_fixed<5>(xj, C, t, s, h);
-    case 6: return subtract_transposed_fixed<6>(xj, C, t, s, h);
-    default:
-      for (int k = 0; k < s; ++k) {
-        double acc = 0.0;
-        for (int i = s; i < h; ++i) acc += C[i + k * h] * t[i];
-        xj[k] -= acc;
-      }
+void subtract_product(double* dst, int ld, const double* A, const double* B, int h, int s, int rows, int cols) {
+  if (with_fixed(rows, [&]<int Rows>() { subtract_product_fixed<Rows>(dst, ld, A, B, h, s, cols); })) return;
+  for (int c = 0; c < cols; ++c) {
+    double* col = dst + c * ld;
+    for (int p = 0; p < s; ++p) {
+      const double f = B[c + p * h];
+      const double* a = A + p * h;
+      for (int r = 0; r < rows; ++r) col[r] -= a[r] * f;
+    }
   }
 }
 
@@ -205,27 +185,62 @@ bool BlockLdlt::factorize() {
   return true;
 }
 
+namespace {
+
+// One panel's part of the forward substitution, S = its columns: x_J ← L_JJ⁻¹ x_J (unit lower, in
+// place), then x_i −= Σ_k L(i, k) x_k for each row i below (rows: their unknowns). The loops over the
+// panel's columns are unrolled, and each row below is one independent sum.
+template <int S>
+void forward_panel(double* x, double* xj, const double* C, const int* rows, int h) {
+  double v[S];
+  for (int k = 0; k < S; ++k) v[k] = xj[k];
+  for (int k = 0; k < S; ++k)
+    for (int i = k + 1; i < S; ++i) v[i] -= C[i + k * h] * v[k];
+  for (int k = 0; k < S; ++k) xj[k] = v[k];
+  for (int i = S; i < h; ++i) {
+    double acc = 0.0;
+    for (int k = 0; k < S; ++k) acc += C[i + k * h] * v[k];
+    x[rows[i]] -= acc;
+  }
+}
+
+// Its part of the backward substitution: x_k −= Σ_i L(i, k) x_i over the rows below, then
+// x_J ← L_JJ⁻ᵀ x_J; S independent sums over the rows.
+template <int S>
+void backward_panel(const double* x, double* xj, const double* C, const int* rows, int h) {
+  double acc[S] = {};
+  for (int i = S; i < h; ++i) {
+    const double xi = x[rows[i]];
+    for (int k = 0; k < S; ++k) acc[k] += C[i + k * h] * xi;
+  }
+  double v[S];
+  for (int k = 0; k < S; ++k) v[k] = xj[k] - acc[k];
+  for (int k = S - 1; k >= 0; --k)
+    for (int i = k + 1; i < S; ++i) v[k] -= C[i + k * h] * v[i];
+  for (int k = 0; k < S; ++k) xj[k] = v[k];
+}
+
+}  // namespace
+
 void BlockLdlt::solve(double* x) {
-  // Per panel, the rows below its diagonal block are gathered into (forward: scattered from) a
-  // contiguous scratch once, so that the products with the panel are dense loops.
   const double* L = l_.data();
   double* t = xs_.data();
   for (const Panel& P : panels_) {
     const int s = P.size, h = P.height;
     const double* C = L + P.offset;
+    const int* rows = row_index_.data() + P.rows;
     double* xj = x + P.start;
+    if (with_fixed(s, [&]<int S>() { forward_panel<S>(x, xj, C, rows, h); })) continue;
     for (int k = 0; k < s; ++k) {
       const double* ck = C + k * h;
       for (int i = k + 1; i < s; ++i) xj[i] -= ck[i] * xj[k];
     }
-    if (h == s) continue;
     for (int i = s; i < h; ++i) t[i] = 0.0;
     for (int k = 0; k < s; ++k) {
       const double* ck = C + k * h;
       const double xk = xj[k];
       for (int i = s; i < h; ++i) t[i] += ck[i] * xk;
     }
-    const int* rows = row_index_.data() + P.rows;
     for (int i = s; i < h; ++i) x[rows[i]] -= t[i];
   }
   for (int i = 0; i < n_; ++i) x[i] *= dinv_[i];
@@ -233,11 +248,13 @@ void BlockLdlt::solve(double* x) {
     const Panel& P = *it;
     const int s = P.size, h = P.height;
     const double* C = L + P.offset;
+    const int* rows = row_index_.data() + P.rows;
     double* xj = x + P.start;
-    if (h > s) {
-      const int* rows = row_index_.data() + P.rows;
-      for (int i = s; i < h; ++i) t[i] = x[rows[i]];
-      subtract_transposed(xj, C, t, s, h);
+    if (with_fixed(s, [&]<int S>() { backward_panel<S>(x, xj, C, rows, h); })) continue;
+    for (int k = 0; k < s; ++k) {
+      double acc = 0.0;
+      for (int i = s; i < h; ++i) acc += C[i + k * h] * x[rows[i]];
+      xj[k] -= acc;
     }
     for (int k = s - 1; k >= 0; --k) {
       const double* ck = C + k * h;
