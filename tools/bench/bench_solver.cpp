@@ -1,5 +1,6 @@
-// Solver benchmarks (Google Benchmark): cost per step against model size for the two KKT
-// factorizations, and cost per projection iteration for mlp (Eq. 17/21) against lp (17-a/21-a).
+// Solver benchmarks (Google Benchmark): cost per step against model size for the KKT
+// factorizations (kkt: the block LDLᵀ; kkt-simplicial: Eigen's SimplicialLDLT of the same matrix;
+// schur), and cost per projection iteration for mlp (Eq. 17/21) against lp (17-a/21-a).
 // Run with tools/bench (prints the table the README quotes).
 #include <benchmark/benchmark.h>
 
@@ -169,6 +170,7 @@ void BM_FourBarChainStep(benchmark::State& bs, const std::string& linear) {
   bs.counters["per_step"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK_CAPTURE(BM_FourBarChainStep, kkt, std::string("kkt"))->Arg(1)->Arg(10)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_FourBarChainStep, kkt_simplicial, std::string("kkt-simplicial"))->Arg(1)->Arg(10)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_FourBarChainStep, schur, std::string("schur"))->Arg(1)->Arg(10)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
 
 // One factorization + solve of Eq. 23 on the hub (a chassis with many joints).
@@ -188,6 +190,7 @@ void BM_HubAccelerations(benchmark::State& bs, LinearSolverKind kind) {
   bs.counters["rows_on_chassis"] = 6.0 * static_cast<double>(bs.range(0));
 }
 BENCHMARK_CAPTURE(BM_HubAccelerations, kkt, LinearSolverKind::Augmented)->Arg(4)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_HubAccelerations, kkt_simplicial, LinearSolverKind::AugmentedSimplicial)->Arg(4)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_HubAccelerations, schur, LinearSolverKind::Schur)->Arg(4)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMicrosecond);
 
 // One position projection iteration (evaluate Φ, Φ_q, factorize, solve, update) for mlp and lp,
