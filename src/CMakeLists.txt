@@ -29,6 +29,7 @@ add_library(loopsim_core
   solver/gram_rank.cpp
   solver/integrators.cpp
   solver/kkt.cpp
+  solver/block_ldlt.cpp
   solver/projection.cpp
   solver/dynamics.cpp
   dynamics/chassis.cpp
