@@ -51,6 +51,13 @@ loopsim_require(CLI11 libcli11-dev)
 loopsim_require(PNG libpng-dev)  # the images and plots (render/: loopsim::image), also without the renderer
 find_package(Threads REQUIRED)
 find_package(PkgConfig QUIET)
+# libdeflate writes the PNG files (render/png_io.cpp: 2× faster than zlib through libpng, smaller).
+if(PkgConfig_FOUND)
+  pkg_check_modules(LIBDEFLATE QUIET IMPORTED_TARGET libdeflate)
+endif()
+if(NOT LIBDEFLATE_FOUND)
+  message(FATAL_ERROR "loopsim needs libdeflate and pkg-config: install the Debian packages 'libdeflate-dev' and 'pkg-config' (or run tools/setup)")
+endif()
 
 # The off-screen renderer (loopsim::render: frames of `loopsim run`, `loopsim render`,
 # Simulation.render()) needs OSMesa, assimp and meshoptimizer; without it the core, the runs

@@ -9,7 +9,7 @@ add_library(loopsim_image
 add_library(loopsim::image ALIAS loopsim_image)
 set_target_properties(loopsim_image PROPERTIES EXPORT_NAME image)
 target_include_directories(loopsim_image PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/loopsim>)
-target_link_libraries(loopsim_image PRIVATE PNG::PNG)
+target_link_libraries(loopsim_image PRIVATE PNG::PNG PkgConfig::LIBDEFLATE)
 
 # loopsim::render — scene building, the OSMesa renderer, meshes through assimp, the scene's render
 # block (frame_settings: its parser is used only where frames are drawn). Only with

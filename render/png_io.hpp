@@ -1,4 +1,4 @@
-// PNG files through libpng: RGBA8 images, row 0 at the top.
+// PNG files: written with libdeflate, read through libpng; RGBA8 images, row 0 at the top.
 #pragma once
 
 #include <string>
@@ -7,7 +7,8 @@
 
 namespace loopsim::render {
 
-// compression: zlib level 0-9 (1: fast, what frame sequences use). Throws RenderError.
+// compression: deflate level 0-9 (0: stored, 1: fast, what frame sequences use; 9: smallest).
+// Throws RenderError.
 void write_png(const std::string& path, const Image& image, int compression = 1);
 Image read_png(const std::string& path);
 

@@ -167,7 +167,7 @@ struct OutputSettings {
 //     ground: true                 # checker ground plane at z = ground_height
 //     ground_height: 0.0
 //     samples: 1                   # MSAA samples
-//     compression: 1               # zlib level of the PNG frames, 0 .. 9
+//     compression: 1               # deflate level of the PNG frames, 0 .. 9
 //     up: [0, 0, 1]                # world up for the camera
 // Nested maps and dotted keys (camera.fov: 40) are the same setting.
 struct RenderSettings {

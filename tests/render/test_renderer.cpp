@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include <png.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -539,7 +540,7 @@ Image random_image(int w, int h, unsigned seed) {
 }
 
 TEST(Png, RoundTripsRandomPixelsExactly) {
-  for (int level : {1, 9}) {
+  for (int level = 0; level <= 9; ++level) {
     const Image image = random_image(37, 23, 7u + level);  // odd sizes: no row padding assumptions
     const fs::path file = temp_file("random_" + std::to_string(level) + ".png");
     write_png(file.string(), image, level);
@@ -568,6 +569,74 @@ TEST(Png, OpaqueImagesAreStoredAsRgbAndReadBackUnchanged) {
     EXPECT_EQ(read_png(file.string()).rgba, image.rgba);
     fs::remove(file);
   }
+}
+
+// The file's structure checked with zlib, which loopsim's writer does not use (it compresses with
+// libdeflate): the signature, IHDR, IDAT and IEND each with the CRC-32 zlib computes, and the
+// IDAT stream inflated by zlib to the rows of the image, each with filter byte 0. Level 0 stores
+// the rows; levels 1 and 9 compress a smooth image (a frame's gradients) below that.
+TEST(Png, ChunksCrcsAndTheDeflateStreamAreWhatZlibReads) {
+  Image image;
+  image.width = 64;
+  image.height = 48;
+  image.rgba.resize(64 * 48 * 4);
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 64; ++x) {
+      std::uint8_t* p = image.rgba.data() + 4 * (y * 64 + x);
+      p[0] = std::uint8_t(4 * x), p[1] = std::uint8_t(5 * y), p[2] = std::uint8_t(x < 32 ? 40 : 200), p[3] = 255;
+    }
+  std::vector<std::size_t> sizes;
+  for (int level : {0, 1, 9}) {
+    const fs::path file = temp_file("chunks_" + std::to_string(level) + ".png");
+    write_png(file.string(), image, level);
+    std::ifstream in(file, std::ios::binary);
+    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    sizes.push_back(bytes.size());
+    ASSERT_GE(bytes.size(), 8u);
+    EXPECT_EQ(std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + 8),
+              (std::vector<std::uint8_t>{0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'}));
+    const auto be32 = [&](std::size_t at) {
+      return std::uint32_t(bytes[at]) << 24 | std::uint32_t(bytes[at + 1]) << 16 | std::uint32_t(bytes[at + 2]) << 8 | bytes[at + 3];
+    };
+    std::vector<std::string> types;
+    std::vector<std::uint8_t> idat;
+    for (std::size_t at = 8; at < bytes.size();) {
+      ASSERT_LE(at + 12, bytes.size());
+      const std::uint32_t n = be32(at);
+      ASSERT_LE(at + 12 + n, bytes.size());
+      types.emplace_back(reinterpret_cast<const char*>(&bytes[at + 4]), 4);
+      EXPECT_EQ(be32(at + 8 + n), crc32(0, &bytes[at + 4], 4 + n)) << types.back();
+      if (types.back() == "IHDR") {
+        EXPECT_EQ(be32(at + 8), 64u);
+        EXPECT_EQ(be32(at + 12), 48u);
+        EXPECT_EQ(int(bytes[at + 16]), 8);  // bit depth
+        EXPECT_EQ(int(bytes[at + 17]), 2);  // RGB
+      }
+      if (types.back() == "IDAT") idat.insert(idat.end(), &bytes[at + 8], &bytes[at + 8] + n);
+      at += 12 + n;
+    }
+    EXPECT_EQ(types, (std::vector<std::string>{"IHDR", "IDAT", "IEND"}));
+    std::vector<std::uint8_t> raw(48 * (1 + 64 * 3) + 1);
+    uLongf raw_size = raw.size();
+    ASSERT_EQ(uncompress(raw.data(), &raw_size, idat.data(), idat.size()), Z_OK) << "level " << level;
+    ASSERT_EQ(raw_size, 48u * (1 + 64 * 3));
+    for (int y = 0; y < 48; ++y) {
+      const std::uint8_t* row = raw.data() + y * (1 + 64 * 3);
+      EXPECT_EQ(int(row[0]), 0) << "row " << y;
+      for (int x = 0; x < 64; ++x)
+        for (int c = 0; c < 3; ++c) ASSERT_EQ(row[1 + 3 * x + c], image.rgba[4 * (y * 64 + x) + c]) << x << "," << y;
+    }
+    fs::remove(file);
+  }
+  EXPECT_GT(sizes[0], 48u * (1 + 64 * 3));  // stored: the rows and the format's bytes
+  EXPECT_LT(sizes[1], sizes[0]);
+  EXPECT_LT(sizes[2], sizes[0]);
+}
+
+// A write that fails (a full disk) is an error, not a short file reported as written.
+TEST(Png, AFullDiskIsAnError) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  EXPECT_THROW(write_png("/dev/full", random_image(64, 64, 2), 1), RenderError);
 }
 
 // Writes an 8-bit PNG of another colour type with libpng directly.
