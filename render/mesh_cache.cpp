@@ -10,6 +10,7 @@
 #include <assimp/config.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <meshoptimizer.h>
 
 #include "render/renderer.hpp"
 
@@ -33,6 +34,39 @@ std::string lower_extension(const std::string& path) {
 }
 
 }  // namespace
+
+bool closed_outward(const std::vector<float>& v, const std::vector<std::uint32_t>& idx) {
+  const std::size_t nv = v.size() / 6;
+  if (idx.empty() || idx.size() % 3) return false;
+  for (std::uint32_t k : idx)
+    if (k >= nv) return false;
+  // Each vertex to the first with the same position (bit for bit).
+  std::vector<std::uint32_t> weld(idx.size());
+  meshopt_generateShadowIndexBuffer(weld.data(), idx.data(), idx.size(), v.data(), nv, 3 * sizeof(float), 6 * sizeof(float));
+  std::vector<std::uint64_t> edges;
+  edges.reserve(weld.size());
+  double volume = 0.0;
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
+  for (std::size_t t = 0; t < weld.size(); t += 3) {
+    const std::uint32_t a = weld[t], b = weld[t + 1], c = weld[t + 2];
+    if (a == b || b == c || c == a) continue;  // degenerate: no area, no edges
+    const auto p = [&](std::uint32_t k) { return Eigen::Vector3d(v[6 * k], v[6 * k + 1], v[6 * k + 2]); };
+    const Eigen::Vector3d A = p(a), B = p(b), C = p(c);
+    volume += A.dot(B.cross(C));  // six times the tetrahedron's signed volume with the origin
+    lo = lo.cwiseMin(A.cwiseMin(B).cwiseMin(C)), hi = hi.cwiseMax(A.cwiseMax(B).cwiseMax(C));
+    for (const auto& [x, y] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}})
+      edges.push_back(std::uint64_t(x) << 32 | y);
+  }
+  if (edges.empty()) return false;
+  std::sort(edges.begin(), edges.end());
+  if (std::adjacent_find(edges.begin(), edges.end()) != edges.end()) return false;  // an edge used twice one way
+  for (std::uint64_t e : edges)
+    if (!std::binary_search(edges.begin(), edges.end(), (e << 32) | (e >> 32))) return false;  // a border edge
+  // Positive, and not a flat shell (both sides of a sheet pair up too): above rounding of the sum,
+  // whose terms are products of three coordinates of the bounding box's size.
+  const double size = (hi - lo).norm();
+  return volume > 1e-12 * size * size * size * double(edges.size());
+}
 
 MeshData load_mesh_file(const std::string& path_in) {
   const std::string path = normalized(path_in);
@@ -99,6 +133,7 @@ MeshData load_mesh_file(const std::string& path_in) {
     mesh.min = mesh.min.cwiseMin(p);
     mesh.max = mesh.max.cwiseMax(p);
   }
+  mesh.closed = closed_outward(mesh.vertices, mesh.indices);
   return mesh;
 }
 

@@ -20,6 +20,7 @@ struct MeshData {
   std::vector<float> vertices;          // x, y, z, nx, ny, nz per vertex, in the file's frame and units
   std::vector<std::uint32_t> indices;   // three per triangle
   Vec3 min = Vec3::Zero(), max = Vec3::Zero();  // bounding box of the vertices
+  bool closed = false;                  // closed_outward(vertices, indices): back faces may be culled
   std::size_t vertex_count() const { return vertices.size() / 6; }
   std::size_t triangle_count() const { return indices.size() / 3; }
 };
@@ -29,6 +30,14 @@ struct MeshData {
 // always regenerated). Collada's <unit> is applied and its <up_axis> ignored, so coordinates
 // stay as written, as URDF tools expect. Throws RenderError naming the path.
 MeshData load_mesh_file(const std::string& path);
+
+// True when the triangles bound solids wound outwards: with vertices welded by position (normals
+// may split them at creases), every directed edge (a, b) occurs once and its reverse (b, a) once,
+// and the enclosed signed volume is positive. From outside such a mesh no back face is ever seen,
+// so the renderer culls them (and stores back faces in the shadow map); CAD exports of solids are
+// usually closed. Degenerate triangles are ignored; a mesh with an open border, a non-manifold or
+// inconsistently wound edge, or inward winding is not closed and is drawn from both sides.
+bool closed_outward(const std::vector<float>& vertices, const std::vector<std::uint32_t>& indices);
 
 class MeshCache {
  public:

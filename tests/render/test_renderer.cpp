@@ -359,6 +359,85 @@ TEST(Meshes, StlObjAndDaeLoadWithTheirGeometry) {
   EXPECT_EQ(cache.size(), 3u);
 }
 
+// A UV sphere of 2·n² triangles (radius 0.5 m) as an OBJ file in a temporary folder (one per n:
+// the renderers share one mesh cache by path).
+std::string fine_sphere_obj(int n) {
+  const auto path = std::filesystem::temp_directory_path() / ("loopsim-fine-sphere-" + std::to_string(n) + "-" + std::to_string(::getpid()) + ".obj");
+  std::ofstream f(path);
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j < 2 * n; ++j) {
+      const double th = M_PI * i / n, ph = M_PI * j / n;
+      const bool pole = i == 0 || i == n;  // one point, written the same for every j (a closed mesh)
+      f << "v " << (pole ? 0.0 : 0.5 * std::sin(th) * std::cos(ph)) << ' ' << (pole ? 0.0 : 0.5 * std::sin(th) * std::sin(ph))
+        << ' ' << (i == 0 ? 0.5 : i == n ? -0.5 : 0.5 * std::cos(th)) << "\n";
+    }
+  auto id = [&](int i, int j) { return 1 + i * 2 * n + (j % (2 * n)); };
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < 2 * n; ++j) {
+      f << "f " << id(i, j) << ' ' << id(i + 1, j) << ' ' << id(i + 1, j + 1) << "\n";
+      f << "f " << id(i, j) << ' ' << id(i + 1, j + 1) << ' ' << id(i, j + 1) << "\n";
+    }
+  return path.string();
+}
+
+// closed_outward against meshes whose topology is known: the test files (a cube with split
+// normals at its edges, tetrahedra) and the sphere are closed solids; the same triangles reversed
+// (inward), with one face missing (a border), with a face doubled (an edge used twice one way),
+// and a sheet drawn from both sides (its edges pair up, its volume is zero) are not.
+TEST(Meshes, ClosedSolidsAreToldFromOpenInwardAndFlatMeshes) {
+  MeshCache cache;
+  for (const char* file : {"cube.obj", "tetra.stl", "tetra.dae"}) EXPECT_TRUE(cache.get(render_data(file))->closed) << file;
+  const std::string sphere = fine_sphere_obj(12);
+  const auto ball = cache.get(sphere);
+  EXPECT_TRUE(ball->closed);
+  std::filesystem::remove(sphere);
+  const auto cube = cache.get(render_data("cube.obj"));
+  std::vector<std::uint32_t> idx = cube->indices;
+  EXPECT_TRUE(closed_outward(cube->vertices, idx));
+  std::vector<std::uint32_t> inward = idx;
+  for (std::size_t t = 0; t < inward.size(); t += 3) std::swap(inward[t + 1], inward[t + 2]);
+  EXPECT_FALSE(closed_outward(cube->vertices, inward));
+  EXPECT_FALSE(closed_outward(cube->vertices, std::vector<std::uint32_t>(idx.begin() + 6, idx.end())));  // one face fewer
+  std::vector<std::uint32_t> doubled = idx;
+  doubled.insert(doubled.end(), idx.begin(), idx.begin() + 3);
+  EXPECT_FALSE(closed_outward(cube->vertices, doubled));
+  std::vector<std::uint32_t> sheet(idx.begin(), idx.begin() + 6);  // one face, both windings
+  for (std::size_t t = 0; t < 6; t += 3) sheet.insert(sheet.end(), {idx[t], idx[t + 2], idx[t + 1]});
+  EXPECT_FALSE(closed_outward(cube->vertices, sheet));
+  EXPECT_FALSE(closed_outward(cube->vertices, {}));
+  EXPECT_FALSE(closed_outward(cube->vertices, {0, 1, 99999}));  // an index past the vertices
+}
+
+// A closed mesh is drawn with its back faces culled and stores its back faces in the shadow map;
+// the same sphere with one triangle added inside it (invisible, but it makes the mesh open) is
+// drawn from both sides. The pictures agree within the golden images' tolerance (16 levels, 0.5 %
+// of the pixels), shadows and ground included.
+TEST(Meshes, CullingAClosedMeshDoesNotChangeThePicture) {
+  const std::string closed = fine_sphere_obj(40);
+  const std::string open = closed + ".open.obj";
+  {
+    std::ifstream in(closed);
+    std::ofstream out(open);
+    out << in.rdbuf() << "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nf -3 -2 -1\n";
+  }
+  MeshCache cache;
+  ASSERT_TRUE(cache.get(closed)->closed);
+  ASSERT_FALSE(cache.get(open)->closed);
+  RenderOptions o = small(320, 240);
+  o.shadows = true;
+  o.ground = true;
+  o.ground_height = -0.5;
+  Camera camera = looking_along_y(3.0);
+  camera.eye += Vec3(1.0, 0.0, 1.2);
+  Renderer culled(o), both(o);
+  culled.draw({mesh_item(closed, Vec3::Zero())}, camera);
+  both.draw({mesh_item(open, Vec3::Zero())}, camera);
+  const ImageDifference d = compare_images(culled.read(), both.read(), 16);
+  EXPECT_LE(d.differing_pixels, 0.005 * o.width * o.height) << "max channel difference " << d.max_channel_difference;
+  std::filesystem::remove(closed);
+  std::filesystem::remove(open);
+}
+
 TEST(Meshes, AreLoadedOncePerPath) {
   MeshCache cache;
   const auto a = cache.get(render_data("cube.obj"));
@@ -420,24 +499,6 @@ TEST(Meshes, RenderWhereTheyAreAndAnObjCubeLooksLikeABox) {
   r.draw({cube}, camera);
   const ImageDifference d = compare_images(a, r.read(), 2);
   EXPECT_EQ(d.differing_pixels, 0) << "max channel difference " << d.max_channel_difference;
-}
-
-// A UV sphere of 2·n² triangles (radius 0.5 m) as an OBJ file in a temporary folder.
-std::string fine_sphere_obj(int n) {
-  const auto path = std::filesystem::temp_directory_path() / ("loopsim-fine-sphere-" + std::to_string(::getpid()) + ".obj");
-  std::ofstream f(path);
-  for (int i = 0; i <= n; ++i)
-    for (int j = 0; j < 2 * n; ++j) {
-      const double th = M_PI * i / n, ph = M_PI * j / n;
-      f << "v " << 0.5 * std::sin(th) * std::cos(ph) << ' ' << 0.5 * std::sin(th) * std::sin(ph) << ' ' << 0.5 * std::cos(th) << "\n";
-    }
-  auto id = [&](int i, int j) { return 1 + i * 2 * n + (j % (2 * n)); };
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < 2 * n; ++j) {
-      f << "f " << id(i, j) << ' ' << id(i + 1, j) << ' ' << id(i + 1, j + 1) << "\n";
-      f << "f " << id(i, j) << ' ' << id(i + 1, j + 1) << ' ' << id(i, j + 1) << "\n";
-    }
-  return path.string();
 }
 
 // The same items drawn with and without level of detail (320×240, shadows, ground 0.5 m below),
