@@ -15,7 +15,6 @@
 #include <meshoptimizer.h>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -52,9 +51,6 @@ uniform mat4 u_shadow_matrix;   // world -> shadow-map texture coordinates and d
 uniform float u_normal_offset;  // m: receivers are looked up slightly off their surface
 out vec3 v_shadow;
 #endif
-// The ground is drawn by two program variants over the same quad (see draw()): the pixels the first
-// wrote must have the second's depth exactly, or its depth test (LESS) would not reject them.
-invariant gl_Position;
 void main() {
   vec4 world = u_model * vec4(a_position, 1.0);
   vec3 n = normalize(u_normal_matrix * a_normal);
@@ -157,7 +153,7 @@ struct GpuMesh {
   std::vector<Level> levels;
   Vec3 center = Vec3::Zero();       // bounding box centre and half extents, mesh frame
   Vec3 half_extent = Vec3::Zero();
-  bool closed = false;              // the unit primitives: back faces are culled
+  bool closed = false;              // the unit primitives and closed meshes (closed_outward): back faces culled
 };
 
 // Interleaved position + normal, three indices per triangle.
@@ -748,7 +744,6 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
   Mat4d shadow_matrix = Mat4d::Identity();
   double texel_world = 0.0;
   bool shadows = false;
-  std::array<Vec3, 4> window{};  // the shadow map's window: a point on each of its four corner rays (along the light)
   if (o.shadows) {
     // Light-space axes: the map's rows follow the picture's rows as far as the light allows
     // (camera right projected across the light), so that neighbouring pixels read neighbouring
@@ -774,7 +769,6 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
       const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
       const double margin = 0.01 * (d1 - d0) + 1e-4;
       d0 -= margin, d1 += margin;
-      for (int k = 0; k < 4; ++k) window[k] = (cx + (k & 1 ? hx : -hx)) * a + (cy + (k & 2 ? hy : -hy)) * b;
       Mat4d L = Mat4d::Identity();  // world -> light clip coordinates
       L.block<1, 3>(0, 0) = a.transpose() / hx;
       L(0, 3) = -cx / hx;
@@ -875,6 +869,8 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
 
   // The ground after the opaque bodies (the depth test rejects what they cover before shading).
   if (o.ground) {
+    const LitProgram& g = m.program(true, shadows);
+    frame_uniforms(g);
     const Vec3 n = o.ground_normal.norm() > 0 ? o.ground_normal.normalized() : Vec3::UnitZ();
     const Vec3 gu = any_perpendicular(n), gv = n.cross(gu);
     const Vec3 foot = camera.eye - (n.dot(camera.eye) - o.ground_height) * n;  // under the eye
@@ -887,63 +883,15 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
     Mat3f normal;
     normal << gu.cast<float>(), gv.cast<float>(), n.cast<float>();
     const Mat4f model = G.cast<float>(), mvp = (PV * G).cast<float>();
+    gl.UniformMatrix4fv(g.mvp, 1, GL_FALSE, mvp.data());
+    gl.UniformMatrix4fv(g.model, 1, GL_FALSE, model.data());
+    gl.UniformMatrix3fv(g.normal_matrix, 1, GL_FALSE, normal.data());
     const Vec3 tu = gu / shading::kTile, tv = gv / shading::kTile;
-    const auto use_ground = [&](bool shadowed) {
-      const LitProgram& g = m.program(true, shadowed);
-      frame_uniforms(g);
-      gl.UniformMatrix4fv(g.mvp, 1, GL_FALSE, mvp.data());
-      gl.UniformMatrix4fv(g.model, 1, GL_FALSE, model.data());
-      gl.UniformMatrix3fv(g.normal_matrix, 1, GL_FALSE, normal.data());
-      gl.Uniform3f(g.ground_u, float(tu.x()), float(tu.y()), float(tu.z()));
-      gl.Uniform3f(g.ground_v, float(tv.x()), float(tv.y()), float(tv.z()));
-      gl.Uniform1f(g.fog_start, float(shading::kFogStart * camera.far_m));
-      gl.Uniform1f(g.fog_end, float(shading::kFogEnd * camera.far_m));
-    };
+    gl.Uniform3f(g.ground_u, float(tu.x()), float(tu.y()), float(tu.z()));
+    gl.Uniform3f(g.ground_v, float(tv.x()), float(tv.y()), float(tv.z()));
+    gl.Uniform1f(g.fog_start, float(shading::kFogStart * camera.far_m));
+    gl.Uniform1f(g.fog_end, float(shading::kFogEnd * camera.far_m));
     glDisable(GL_CULL_FACE);
-    // Shadows fall only inside the shadow map's window (outside it the lookup reads the border: lit).
-    // Where the window's footprint on the ground is in view, the ground is drawn twice: with the
-    // shadowed variant inside the footprint's bounding rectangle on screen (scissored), then with
-    // the plain variant everywhere, whose depth test rejects the pixels already drawn before they
-    // are shaded (same quad, invariant positions: equal depths fail LESS). Outside the window the
-    // two variants compute the same colour (a lookup of 1 multiplies by one), so the picture does
-    // not change; most of the ground is shaded without the shadow map's lookup.
-    int box[4] = {0, 0, o.width, o.height};  // x, y, w, h of the shadowed part
-    bool split = false;
-    if (shadows && std::abs(n.dot(light)) > 0.05) {
-      double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
-      bool in_front = true;
-      for (const Vec3& q : window) {
-        // Where the corner's light ray meets the ground, lifted by the receivers' normal offset
-        // (the lookup's point) and its PCF texel, on both sides of the plane.
-        const Vec3 at = q + (o.ground_height - n.dot(q)) / n.dot(light) * light;
-        for (double lift : {-2.0 * texel_world, 2.0 * texel_world}) {
-          const Eigen::Vector4d c = PV * (at + lift * n).homogeneous();
-          if (!(c.w() > 1e-9)) in_front = false;
-          if (!in_front) break;
-          x0 = std::min(x0, c.x() / c.w()), x1 = std::max(x1, c.x() / c.w());
-          y0 = std::min(y0, c.y() / c.w()), y1 = std::max(y1, c.y() / c.w());
-        }
-      }
-      if (in_front) {
-        // NDC to pixels, out by two pixels (the footprint's edges and the rasterizer's rounding).
-        const auto px = [&](double ndc, int size) { return 0.5 * (ndc + 1.0) * size; };
-        const int bx0 = std::clamp(int(std::floor(px(x0, o.width))) - 2, 0, o.width);
-        const int bx1 = std::clamp(int(std::ceil(px(x1, o.width))) + 2, 0, o.width);
-        const int by0 = std::clamp(int(std::floor(px(y0, o.height))) - 2, 0, o.height);
-        const int by1 = std::clamp(int(std::ceil(px(y1, o.height))) + 2, 0, o.height);
-        box[0] = bx0, box[1] = by0, box[2] = std::max(bx1 - bx0, 0), box[3] = std::max(by1 - by0, 0);
-        split = true;
-      }
-    }
-    if (split && box[2] > 0 && box[3] > 0) {
-      use_ground(true);
-      glEnable(GL_SCISSOR_TEST);
-      glScissor(box[0], box[1], box[2], box[3]);
-      m.draw_mesh(m.quad);
-      *m.triangles -= m.quad.index_count / 3;  // the ground counts as its two triangles, however split
-      glDisable(GL_SCISSOR_TEST);
-    }
-    use_ground(shadows && !split);
     m.draw_mesh(m.quad);
   }
 

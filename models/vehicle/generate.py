@@ -965,6 +965,14 @@ def chassis_meshes():
     for i in range(len(xs) - 1):
         for j in range(ncol - 1):
             hull.face(grid[i][j], grid[i + 1][j], grid[i + 1][j + 1], grid[i][j + 1])
+    # floor: the bottom chords of consecutive sections (own vertices, flat: the side panels' normals
+    # stay their own), rising into the wheel arches as their ceilings; with it and the end caps the
+    # shell is closed, so a renderer may cull its back faces
+    floor = Mesh()
+    chords = [(floor.vert(hull.v[grid[i][0]]), floor.vert(hull.v[grid[i][-1]])) for i in range(len(xs))]
+    for i in range(len(xs) - 1):
+        floor.face(chords[i][0], chords[i][1], chords[i + 1][1], chords[i + 1][0])
+    hull.extend(floor)
     # end caps (flat normals: own vertices), fan from the section centroid
     for i, sign in ((0, +1), (len(xs) - 1, -1)):
         cap = Mesh()
@@ -1045,17 +1053,18 @@ def tyre_mesh(R0, W, n_pitch=36):
         k2 = (k + 1) % na
         for j in range(len(prof) - 1):
             m.face(idx[k][j], idx[k][j + 1], idx[k2][j + 1], idx[k2][j])
-    # rim barrel (between the rim's lips), dark like the tyre so the spokes read against it
-    nb = 48
-    rb = rr - 0.017
-    ring = []
-    for k in range(nb):
-        phi = 2 * math.pi * k / nb
-        ring.append((m.vert((rb * math.cos(phi), -0.87 * b, rb * math.sin(phi))),
-                     m.vert((rb * math.cos(phi), 0.87 * b, rb * math.sin(phi)))))
-    for k in range(nb):
-        k2 = (k + 1) % nb
-        m.face(ring[k][0], ring[k2][0], ring[k2][1], ring[k][1])
+    # The inner cylinder from bead to bead (own vertices: a crisp edge at the beads) closes the
+    # tyre into a solid, so a renderer may cull its back faces; seen through the spokes it is the
+    # dark ground the silver spokes read against (the rim's barrel).
+    inner = []
+    for (phi, groove) in angs:
+        y0, r0, _ = prof[0]
+        y1, r1, _ = prof[-1]
+        inner.append((m.vert((r1 * math.cos(phi), y1, r1 * math.sin(phi))),
+                      m.vert((r0 * math.cos(phi), y0, r0 * math.sin(phi)))))
+    for k in range(na):
+        k2 = (k + 1) % na
+        m.face(inner[k][0], inner[k][1], inner[k2][1], inner[k2][0])
     return m
 
 
@@ -1063,28 +1072,30 @@ def rim_mesh(W, n_ang=60):
     b = W / 2.0
     rr = RIM_RADIUS
     m = Mesh()
-    # flanges (rim lips) on both sides, open surfaces of revolution; the barrel between them is drawn
-    # with the tyre (dark), so the silver spokes stand out against it even in shadow
+    # flanges (rim lips) on both sides, closed rings of revolution (the profile a closed loop, the
+    # mirrored one traversed backwards so that both face outwards); the barrel between them is the
+    # tyre's inner surface (dark), so the silver spokes stand out against it even in shadow
     lip = [(0.90 * b, rr + 0.012), (0.95 * b, rr + 0.010), (0.95 * b, rr - 0.008), (0.86 * b, rr - 0.016)]
-    for prof in (lip, [(-y, r) for (y, r) in lip]):
+    for prof in (lip, [(-y, r) for (y, r) in reversed(lip)]):
         idx = []
         for k in range(n_ang):
             phi = 2 * math.pi * k / n_ang
             idx.append([m.vert((r * math.cos(phi), y, r * math.sin(phi))) for (y, r) in prof])
         for k in range(n_ang):
             k2 = (k + 1) % n_ang
-            for j in range(len(prof) - 1):
-                m.face(idx[k][j], idx[k2][j], idx[k2][j + 1], idx[k][j + 1])
+            for j in range(len(prof)):
+                j2 = (j + 1) % len(prof)
+                m.face(idx[k][j], idx[k][j2], idx[k2][j2], idx[k2][j])
 
     def prism(corners):
-        """corners: 8 points, bottom quad (0..3) at -y, top quad (4..7) at +y; flat faces."""
-        quads = [(0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7)]
+        """corners: 8 points, bottom quad (0..3) at -y, top quad (4..7) at +y; flat faces wound outwards."""
+        quads = [(0, 1, 2, 3), (4, 7, 6, 5), (0, 4, 5, 1), (1, 5, 6, 2), (2, 6, 7, 3), (3, 7, 4, 0)]
         for q in quads:
             ids = [m.vert(corners[i]) for i in q]
             m.face(*ids)
 
     # five spokes, tapered, in the wheel's mid plane (symmetric about y = 0)
-    r0, r1 = 0.06, rr - 0.014
+    r0, r1 = 0.06, rr - 0.002  # from inside the hub to inside the tyre's inner surface (rr − 0.004)
     t = 0.016  # half thickness in y
     for s in range(5):
         phi = 2 * math.pi * s / 5 + math.pi / 2  # one spoke straight up at zero angle
@@ -1143,7 +1154,7 @@ def write_meshes():
            "road at z = -0.305); units m"]
     sizes["chassis.obj"] = write_obj(os.path.join(MESH_DIR, "chassis.obj"), [("body", None, hull)],
                                      hdr + ["sedan body shell: length 4.52, width 1.80, roof 1.41 above the road,",
-                                            "wheelbase 2.757, wheel-arch cut-outs, open bottom"])
+                                            "wheelbase 2.757, wheel-arch cut-outs, closed by a floor"])
     sizes["chassis_glass.obj"] = write_obj(os.path.join(MESH_DIR, "chassis_glass.obj"), [("glass", None, glass)],
                                            hdr + ["windows: offset copies of the shell's greenhouse cells"])
     for key, label in (("front", "front 225/40 R18"), ("rear", "rear 255/35 R18")):
