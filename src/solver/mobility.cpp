@@ -52,11 +52,10 @@ int constraint_rank(const Model& model, const VecX& q, double tolerance, std::ve
 
 GenericRank generic_rank(const Model& model, const VecX& q, const MobilityOptions& options) {
   GenericRank g;
-  g.rank_at_q = g.rank = constraint_rank(model, q, options.rank_tolerance);
+  g.rank_at_q = g.rank = constraint_rank(model, q, options.rank_tolerance, &g.redundant_rows);
   g.q_generic = q;
   Perturbation perturb(0xC0FFEEu);
   const double L = characteristic_length(model);
-  constraint_rank(model, q, options.rank_tolerance, &g.redundant_rows);
   for (int k = 0; k < options.samples && model.ncn() > 0; ++k) {
     VecX qk = q;
     perturb.apply(qk, model.nb(), options.perturbation * L, options.perturbation);
