@@ -45,14 +45,18 @@ struct System {
     evaluate_constraints(model, q, ws, phi, &J);
     generalized_forces(model, effects, 0.0, q, v0, z0, Q);
     if (options.applied) options.applied(q, Q);
+    // Φ_q's rows read where they are stored (row-major sparse): the same products, in the same
+    // order, as with the rows made dense, without densifying Φ_q at each of the stiffness's 2n
+    // evaluations.
     VecX g = Q;
-    const MatX Jd = MatX(J);
-    for (int k = 0; k < m(); ++k) g -= lambda(k) * Jd.row(rows[k]).transpose();
+    for (int k = 0; k < m(); ++k)
+      for (RowSparse::InnerIterator it(J, rows[k]); it; ++it) g(it.col()) -= lambda(k) * it.value();
     if (c) c->resize(m() + h());
     if (A) A->setZero(m() + h(), n());
     for (int k = 0; k < m(); ++k) {
       if (c) (*c)(k) = phi(rows[k]);
-      if (A) A->row(k) = Jd.row(rows[k]);
+      if (A)
+        for (RowSparse::InnerIterator it(J, rows[k]); it; ++it) (*A)(k, it.col()) = it.value();
     }
     for (int k = 0; k < h(); ++k) {
       Eigen::Matrix<double, 1, Eigen::Dynamic> grad(n());
