@@ -168,9 +168,9 @@ write_basic_package_version_file(${CMAKE_BINARY_DIR}/loopsimConfigVersion.cmake 
 install(FILES ${CMAKE_BINARY_DIR}/loopsimConfig.cmake ${CMAKE_BINARY_DIR}/loopsimConfigVersion.cmake
         DESTINATION lib/cmake/loopsim)
 if(LOOPSIM_WITH_RENDER)
-  set(LOOPSIM_PC_RENDER_REQUIRES " assimp osmesa")
+  set(LOOPSIM_PC_RENDER_REQUIRES " assimp")  # libOSMesa: opened with dlopen, not linked
   set(LOOPSIM_PC_RENDER_LIBS " -lloopsim_render")
-  set(LOOPSIM_PC_RENDER_DEPS " -lmeshoptimizer")
+  set(LOOPSIM_PC_RENDER_DEPS " -lmeshoptimizer -ldl")
 endif()
 configure_file(src/loopsim.pc.in ${CMAKE_BINARY_DIR}/loopsim.pc @ONLY)
 # Relocatable (prefix from the file's own folder), so it sits in lib/pkgconfig.

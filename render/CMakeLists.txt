@@ -25,6 +25,9 @@ if(LOOPSIM_WITH_RENDER)
   add_library(loopsim::render ALIAS loopsim_render)
   set_target_properties(loopsim_render PROPERTIES EXPORT_NAME render)
   target_include_directories(loopsim_render PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/loopsim>)
+  # libOSMesa is opened with dlopen at the first GL context (gl_context.cpp), not linked: only its
+  # headers are used here, and a process that draws no frame does not load it and its LLVM.
+  target_include_directories(loopsim_render PRIVATE ${OSMESA_INCLUDE_DIRS})
   target_link_libraries(loopsim_render PUBLIC loopsim::core loopsim::image
-                        PRIVATE PkgConfig::OSMESA assimp::assimp meshoptimizer::meshoptimizer)
+                        PRIVATE assimp::assimp meshoptimizer::meshoptimizer ${CMAKE_DL_LIBS})
 endif()

@@ -1,6 +1,10 @@
 #include "render/gl_context.hpp"
 
 #include <cstdlib>
+#include <string>
+#include <type_traits>
+
+#include <dlfcn.h>
 
 #include "render/renderer.hpp"
 
@@ -20,15 +24,49 @@ namespace loopsim::render {
 namespace {
 
 const char* const kCreateError = "OSMesa could not create an OpenGL 3.3 core context: ";
+const char* const kLibrary = "libOSMesa.so.8";  // Debian 12's libosmesa6 (Mesa 22)
 
-std::string gl_string(GLenum name) {
-  const GLubyte* s = glGetString(name);
-  return s ? reinterpret_cast<const char*>(s) : "?";
+// The OSMesa entry points, from libOSMesa opened once per process (and never closed: Mesa keeps
+// per-process state). Opening it costs ~20 ms of CPU (its LLVM's relocations), paid only by a
+// process that makes a context.
+struct OsMesa {
+  std::string error;  // why it could not be loaded; empty when it was
+  decltype(&::OSMesaCreateContextAttribs) CreateContextAttribs = nullptr;
+  decltype(&::OSMesaMakeCurrent) MakeCurrent = nullptr;
+  decltype(&::OSMesaDestroyContext) DestroyContext = nullptr;
+  decltype(&::OSMesaGetCurrentContext) GetCurrentContext = nullptr;
+  decltype(&::OSMesaGetProcAddress) GetProcAddress = nullptr;
+
+  OsMesa() {
+    void* lib = dlopen(kLibrary, RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+      const char* why = dlerror();
+      error = std::string("cannot load ") + kLibrary + " (" + (why ? why : "unknown error") +
+              "; it is in the Debian package libosmesa6)";
+      return;
+    }
+    const auto load = [&](auto& f, const char* name) {
+      f = reinterpret_cast<std::remove_reference_t<decltype(f)>>(dlsym(lib, name));
+      if (!f) error += std::string(error.empty() ? std::string(kLibrary) + " lacks " : ", ") + name;
+    };
+    load(CreateContextAttribs, "OSMesaCreateContextAttribs");
+    load(MakeCurrent, "OSMesaMakeCurrent");
+    load(DestroyContext, "OSMesaDestroyContext");
+    load(GetCurrentContext, "OSMesaGetCurrentContext");
+    load(GetProcAddress, "OSMesaGetProcAddress");
+  }
+};
+
+const OsMesa& osmesa() {
+  static const OsMesa lib;  // thread-safe initialization
+  if (!lib.error.empty()) throw RenderError(std::string(kCreateError) + lib.error);
+  return lib;
 }
 
 }  // namespace
 
 GlContext::GlContext() {
+  const OsMesa& os = osmesa();
   const int attribs[] = {OSMESA_FORMAT,
                          OSMESA_RGBA,
                          OSMESA_DEPTH_BITS,
@@ -44,7 +82,7 @@ GlContext::GlContext() {
                          OSMESA_CONTEXT_MINOR_VERSION,
                          3,
                          0};
-  context_ = OSMesaCreateContextAttribs(attribs, nullptr);
+  context_ = os.CreateContextAttribs(attribs, nullptr);
   if (!context_) {
     const char* driver = std::getenv("GALLIUM_DRIVER");
     throw RenderError(std::string(kCreateError) +
@@ -52,38 +90,44 @@ GlContext::GlContext() {
                       "software driver, llvmpipe or softpipe, is needed; GALLIUM_DRIVER is " +
                       (driver ? std::string("'") + driver + "'" : std::string("unset")) + ")");
   }
-  if (!OSMesaMakeCurrent(context_, buffer_, GL_UNSIGNED_BYTE, 4, 4)) {
-    OSMesaDestroyContext(context_);
+  if (!os.MakeCurrent(context_, buffer_, GL_UNSIGNED_BYTE, 4, 4)) {
+    os.DestroyContext(context_);
     throw RenderError(std::string(kCreateError) + "OSMesaMakeCurrent failed");
-  }
-  description_ = gl_string(GL_VERSION) + " | " + gl_string(GL_RENDERER);
-  GLint major = 0, minor = 0;
-  glGetIntegerv(GL_MAJOR_VERSION, &major);
-  glGetIntegerv(GL_MINOR_VERSION, &minor);
-  if (major * 10 + minor < 33) {
-    OSMesaDestroyContext(context_);
-    throw RenderError(std::string(kCreateError) + "got only " + description_);
   }
   std::string missing;
 #define LOOPSIM_GL_LOAD(type, name)                                                  \
-  gl_.name = reinterpret_cast<type>(OSMesaGetProcAddress("gl" #name));              \
+  gl_.name = reinterpret_cast<type>(os.GetProcAddress("gl" #name));                 \
   if (!gl_.name) missing += std::string(missing.empty() ? "" : ", ") + "gl" #name;
   LOOPSIM_GL_FUNCTIONS(LOOPSIM_GL_LOAD)
 #undef LOOPSIM_GL_LOAD
+  const auto gl_string = [&](GLenum name) -> std::string {
+    const GLubyte* text = gl_.GetString ? gl_.GetString(name) : nullptr;
+    return text ? reinterpret_cast<const char*>(text) : "?";
+  };
+  description_ = gl_string(GL_VERSION) + " | " + gl_string(GL_RENDERER);
   if (!missing.empty()) {
-    OSMesaDestroyContext(context_);
+    os.DestroyContext(context_);
     throw RenderError(std::string(kCreateError) + description_ + " lacks " + missing);
+  }
+  GLint major = 0, minor = 0;
+  gl_.GetIntegerv(GL_MAJOR_VERSION, &major);
+  gl_.GetIntegerv(GL_MINOR_VERSION, &minor);
+  if (major * 10 + minor < 33) {
+    os.DestroyContext(context_);
+    throw RenderError(std::string(kCreateError) + "got only " + description_);
   }
 }
 
 GlContext::~GlContext() {
-  if (OSMesaGetCurrentContext() == context_) OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
-  OSMesaDestroyContext(context_);
+  const OsMesa& os = osmesa();
+  if (os.GetCurrentContext() == context_) os.MakeCurrent(nullptr, nullptr, 0, 0, 0);
+  os.DestroyContext(context_);
 }
 
 void GlContext::make_current() {
-  if (OSMesaGetCurrentContext() == context_) return;
-  if (!OSMesaMakeCurrent(context_, buffer_, GL_UNSIGNED_BYTE, 4, 4))
+  const OsMesa& os = osmesa();
+  if (os.GetCurrentContext() == context_) return;
+  if (!os.MakeCurrent(context_, buffer_, GL_UNSIGNED_BYTE, 4, 4))
     throw RenderError("OSMesaMakeCurrent failed for the renderer's context");
 }
 

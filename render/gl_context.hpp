@@ -1,6 +1,6 @@
-// An RAII OSMesa context (OpenGL 3.3 core or newer, software rasterizer) and the GL entry points
-// beyond OpenGL 1.1, loaded through OSMesaGetProcAddress. Only the render/ sources include this
-// header; nothing outside render/ sees GL.
+// An RAII OSMesa context (OpenGL 3.3 core or newer, software rasterizer) and the GL entry points,
+// loaded through OSMesaGetProcAddress from libOSMesa opened at the first context. Only the render/
+// sources include this header; nothing outside render/ sees GL.
 #pragma once
 
 #include <string>
@@ -9,9 +9,36 @@
 
 namespace loopsim::render {
 
-// The entry points the renderer uses beyond GL 1.1 (libOSMesa exports GL 1.1 directly, but not
-// every newer function, e.g. glGetInternalformativ, so all of these go through the loader).
+// Every GL entry point the renderer uses, through OSMesaGetProcAddress: libOSMesa is loaded with
+// dlopen when the first context is made (gl_context.cpp), not linked, so that a process that draws
+// no frame does not pay for loading it and the LLVM it pulls in (~20 ms of CPU at every start).
+// GL 1.1 functions (declared by GL/gl.h) first, typed by their declarations; then the newer ones.
 #define LOOPSIM_GL_FUNCTIONS(X)                                             \
+  X(decltype(&::glGetString), GetString)                                    \
+  X(decltype(&::glGetIntegerv), GetIntegerv)                                \
+  X(decltype(&::glGetError), GetError)                                      \
+  X(decltype(&::glEnable), Enable)                                          \
+  X(decltype(&::glDisable), Disable)                                        \
+  X(decltype(&::glViewport), Viewport)                                      \
+  X(decltype(&::glClear), Clear)                                            \
+  X(decltype(&::glClearColor), ClearColor)                                  \
+  X(decltype(&::glCullFace), CullFace)                                      \
+  X(decltype(&::glFrontFace), FrontFace)                                    \
+  X(decltype(&::glDepthFunc), DepthFunc)                                    \
+  X(decltype(&::glDepthMask), DepthMask)                                    \
+  X(decltype(&::glPolygonOffset), PolygonOffset)                            \
+  X(decltype(&::glDrawElements), DrawElements)                              \
+  X(decltype(&::glDrawBuffer), DrawBuffer)                                  \
+  X(decltype(&::glReadBuffer), ReadBuffer)                                  \
+  X(decltype(&::glReadPixels), ReadPixels)                                  \
+  X(decltype(&::glPixelStorei), PixelStorei)                                \
+  X(decltype(&::glFinish), Finish)                                          \
+  X(decltype(&::glGenTextures), GenTextures)                                \
+  X(decltype(&::glDeleteTextures), DeleteTextures)                          \
+  X(decltype(&::glBindTexture), BindTexture)                                \
+  X(decltype(&::glTexImage2D), TexImage2D)                                  \
+  X(decltype(&::glTexParameteri), TexParameteri)                            \
+  X(decltype(&::glTexParameterfv), TexParameterfv)                          \
   X(PFNGLGENBUFFERSPROC, GenBuffers)                                        \
   X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                                  \
   X(PFNGLBINDBUFFERPROC, BindBuffer)                                        \
@@ -65,7 +92,8 @@ struct GlFunctions {
 };
 
 // One OSMesa context with a tiny default framebuffer (the renderer draws into its own FBOs).
-// Creation throws RenderError: "OSMesa could not create an OpenGL 3.3 core context: ...".
+// Creation throws RenderError: "OSMesa could not create an OpenGL 3.3 core context: ..." (also
+// when libOSMesa.so.8 cannot be loaded: the Debian package libosmesa6).
 class GlContext {
  public:
   GlContext();

@@ -369,7 +369,7 @@ struct Renderer::Impl {
     for (const GpuMesh::Level& l : m.levels)
       if (l.error * scale < invisible) first = l.first, count = l.count;
     *triangles += count / 3;
-    glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT,
+    gl.DrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT,
                    reinterpret_cast<const void*>(std::size_t(first) * sizeof(std::uint32_t)));
   }
 };
@@ -550,9 +550,9 @@ void Renderer::Impl::check_framebuffer(const char* what) {
 }
 
 void Renderer::Impl::check_errors(const char* where) {
-  const GLenum e = glGetError();
+  const GLenum e = gl.GetError();
   if (e == GL_NO_ERROR) return;
-  while (glGetError() != GL_NO_ERROR) {
+  while (gl.GetError() != GL_NO_ERROR) {
   }
   throw RenderError(std::string("OpenGL error ") + gl_error_name(e) + " in " + where);
 }
@@ -560,9 +560,9 @@ void Renderer::Impl::check_errors(const char* where) {
 void Renderer::Impl::setup() {
   const RenderOptions& o = options;
   GLint max_rb = 0, max_tex = 0, max_samples = 1;
-  glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
-  glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_tex);
-  glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
+  gl.GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
+  gl.GetIntegerv(GL_MAX_TEXTURE_SIZE, &max_tex);
+  gl.GetIntegerv(GL_MAX_SAMPLES, &max_samples);
   if (o.width < 1 || o.height < 1 || o.width > max_rb || o.height > max_rb)
     throw RenderError("render size " + std::to_string(o.width) + "x" + std::to_string(o.height) +
                       " is outside 1.." + std::to_string(max_rb));
@@ -619,36 +619,36 @@ void Renderer::Impl::setup() {
   // Shadow map: depth with bilinear comparison (2×2 PCF), depth 1 (lit) outside.
   if (o.shadows) {
     shadow_size = std::clamp(o.shadow_map_size, 16, int(max_tex));
-    glGenTextures(1, &shadow_texture);
+    gl.GenTextures(1, &shadow_texture);
     gl.ActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, shadow_texture);
+    gl.BindTexture(GL_TEXTURE_2D, shadow_texture);
     // 16 bits: the depth range is fitted to the casters (mm-sized steps are plenty), and half the
     // memory of 24 bits makes clearing, writing and sampling measurably faster on llvmpipe.
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT16, shadow_size, shadow_size, 0, GL_DEPTH_COMPONENT,
+    gl.TexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT16, shadow_size, shadow_size, 0, GL_DEPTH_COMPONENT,
                  GL_UNSIGNED_SHORT, nullptr);
     const float border[4] = {1.0f, 1.0f, 1.0f, 1.0f};
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_BORDER);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_BORDER);
-    glTexParameterfv(GL_TEXTURE_2D, GL_TEXTURE_BORDER_COLOR, border);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
-    glBindTexture(GL_TEXTURE_2D, 0);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_BORDER);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_BORDER);
+    gl.TexParameterfv(GL_TEXTURE_2D, GL_TEXTURE_BORDER_COLOR, border);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+    gl.BindTexture(GL_TEXTURE_2D, 0);
     gl.GenFramebuffers(1, &shadow_fbo);
     gl.BindFramebuffer(GL_FRAMEBUFFER, shadow_fbo);
     gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, shadow_texture, 0);
-    glDrawBuffer(GL_NONE);
-    glReadBuffer(GL_NONE);
+    gl.DrawBuffer(GL_NONE);
+    gl.ReadBuffer(GL_NONE);
     check_framebuffer("shadow map");
   }
   // The first image is the background (read() before draw()).
   gl.BindFramebuffer(GL_FRAMEBUFFER, resolve_fbo);
-  glViewport(0, 0, o.width, o.height);
-  glClearColor(o.background[0], o.background[1], o.background[2], 1.0f);
-  glClear(GL_COLOR_BUFFER_BIT);
-  glDepthFunc(GL_LESS);
-  glPixelStorei(GL_PACK_ALIGNMENT, 4);
+  gl.Viewport(0, 0, o.width, o.height);
+  gl.ClearColor(o.background[0], o.background[1], o.background[2], 1.0f);
+  gl.Clear(GL_COLOR_BUFFER_BIT);
+  gl.DepthFunc(GL_LESS);
+  gl.PixelStorei(GL_PACK_ALIGNMENT, 4);
   check_errors("the renderer's setup");
 
   prepared.reserve(64);
@@ -676,7 +676,7 @@ Renderer::Impl::~Impl() {
   const GLuint rbs[] = {ms_color, ms_depth, resolve_color, resolve_depth};
   for (GLuint r : rbs)
     if (r) gl.DeleteRenderbuffers(1, &r);
-  if (shadow_texture) glDeleteTextures(1, &shadow_texture);
+  if (shadow_texture) gl.DeleteTextures(1, &shadow_texture);
   for (auto& row : lit)
     for (LitProgram& p : row)
       if (p.id) gl.DeleteProgram(p.id);
@@ -792,14 +792,14 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
       texel_world = std::max(2.0 * hx / sx, 2.0 * hy / sy);
 
       gl.BindFramebuffer(GL_FRAMEBUFFER, m.shadow_fbo);
-      glViewport(0, 0, sx, sy);
-      glEnable(GL_DEPTH_TEST);
-      glDepthMask(GL_TRUE);
-      glDisable(GL_BLEND);
-      glEnable(GL_POLYGON_OFFSET_FILL);
-      glPolygonOffset(2.0f, 2.0f);
-      glCullFace(GL_FRONT);  // closed bodies store their back faces: no acne on lit faces, half the fill
-      glClear(GL_DEPTH_BUFFER_BIT);  // the whole texture (a clear ignores the viewport)
+      gl.Viewport(0, 0, sx, sy);
+      gl.Enable(GL_DEPTH_TEST);
+      gl.DepthMask(GL_TRUE);
+      gl.Disable(GL_BLEND);
+      gl.Enable(GL_POLYGON_OFFSET_FILL);
+      gl.PolygonOffset(2.0f, 2.0f);
+      gl.CullFace(GL_FRONT);  // closed bodies store their back faces: no acne on lit faces, half the fill
+      gl.Clear(GL_DEPTH_BUFFER_BIT);  // the whole texture (a clear ignores the viewport)
       gl.UseProgram(m.depth_program);
       m.triangles = &m.stats.shadow_triangles;
       for (const Impl::Prepared& p : m.prepared) {
@@ -807,30 +807,30 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
         const Mat4f light_mvp = (L * p.model.cast<double>()).cast<float>();
         gl.UniformMatrix4fv(m.depth_light_mvp, 1, GL_FALSE, light_mvp.data());
         if (p.mesh->closed)
-          glEnable(GL_CULL_FACE);
+          gl.Enable(GL_CULL_FACE);
         else
-          glDisable(GL_CULL_FACE);  // open or unreliably wound meshes cast from both sides
-        glFrontFace(p.mirrored ? GL_CW : GL_CCW);
+          gl.Disable(GL_CULL_FACE);  // open or unreliably wound meshes cast from both sides
+        gl.FrontFace(p.mirrored ? GL_CW : GL_CCW);
         // A deviation below one texel of the map does not change it.
         m.draw_mesh(*p.mesh, p.scale, o.level_of_detail ? texel_world : 0.0);
       }
-      glDisable(GL_POLYGON_OFFSET_FILL);
-      glCullFace(GL_BACK);
-      glFrontFace(GL_CCW);
+      gl.Disable(GL_POLYGON_OFFSET_FILL);
+      gl.CullFace(GL_BACK);
+      gl.FrontFace(GL_CCW);
     }
   }
 
   // 3. Main pass.
   m.triangles = &m.stats.triangles;
   gl.BindFramebuffer(GL_FRAMEBUFFER, m.samples > 1 ? m.ms_fbo : m.resolve_fbo);
-  glViewport(0, 0, o.width, o.height);
-  glClearColor(o.background[0], o.background[1], o.background[2], 1.0f);
-  glDepthMask(GL_TRUE);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  glEnable(GL_DEPTH_TEST);
-  glDisable(GL_BLEND);
+  gl.Viewport(0, 0, o.width, o.height);
+  gl.ClearColor(o.background[0], o.background[1], o.background[2], 1.0f);
+  gl.DepthMask(GL_TRUE);
+  gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  gl.Enable(GL_DEPTH_TEST);
+  gl.Disable(GL_BLEND);
   gl.ActiveTexture(GL_TEXTURE0);
-  glBindTexture(GL_TEXTURE_2D, shadows ? m.shadow_texture : 0);
+  gl.BindTexture(GL_TEXTURE_2D, shadows ? m.shadow_texture : 0);
   const Mat4f shadow_f = shadow_matrix.cast<float>();
   const auto frame_uniforms = [&](const LitProgram& p) {
     gl.UseProgram(p.id);
@@ -849,10 +849,10 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
     gl.UniformMatrix3fv(body.normal_matrix, 1, GL_FALSE, p.normal.data());
     gl.Uniform4f(body.color, p.rgba[0], p.rgba[1], p.rgba[2], p.rgba[3]);
     if (p.mesh->closed)
-      glEnable(GL_CULL_FACE);
+      gl.Enable(GL_CULL_FACE);
     else
-      glDisable(GL_CULL_FACE);
-    glFrontFace(p.mirrored ? GL_CW : GL_CCW);
+      gl.Disable(GL_CULL_FACE);
+    gl.FrontFace(p.mirrored ? GL_CW : GL_CCW);
     // The simplified mesh where its deviation projects below half a pixel at the item's nearest
     // point (focal length in pixels over the distance).
     const double nearest = std::max(p.eye_distance - p.radius, camera.near_m);
@@ -865,7 +865,7 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
     else
       draw_item(m.prepared[k]);
   }
-  glFrontFace(GL_CCW);
+  gl.FrontFace(GL_CCW);
 
   // The ground after the opaque bodies (the depth test rejects what they cover before shading).
   if (o.ground) {
@@ -891,7 +891,7 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
     gl.Uniform3f(g.ground_v, float(tv.x()), float(tv.y()), float(tv.z()));
     gl.Uniform1f(g.fog_start, float(shading::kFogStart * camera.far_m));
     gl.Uniform1f(g.fog_end, float(shading::kFogEnd * camera.far_m));
-    glDisable(GL_CULL_FACE);
+    gl.Disable(GL_CULL_FACE);
     m.draw_mesh(m.quad);
   }
 
@@ -900,13 +900,13 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
     std::sort(m.order.begin(), m.order.end(),
               [&](int i, int j) { return m.prepared[i].eye_distance > m.prepared[j].eye_distance; });
     gl.UseProgram(body.id);
-    glEnable(GL_BLEND);
+    gl.Enable(GL_BLEND);
     gl.BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ZERO, GL_ONE);  // keep alpha 1
-    glDepthMask(GL_FALSE);
+    gl.DepthMask(GL_FALSE);
     for (int k : m.order) draw_item(m.prepared[k]);
-    glDepthMask(GL_TRUE);
-    glDisable(GL_BLEND);
-    glFrontFace(GL_CCW);
+    gl.DepthMask(GL_TRUE);
+    gl.Disable(GL_BLEND);
+    gl.FrontFace(GL_CCW);
   }
   gl.BindVertexArray(0);
 
@@ -922,13 +922,18 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
 
 Renderer::FrameStats Renderer::stats() const { return impl_->stats; }
 
+void Renderer::finish() {
+  impl_->context.make_current();
+  impl_->gl.Finish();
+}
+
 const Image& Renderer::read() {
   Impl& m = *impl_;
   m.context.make_current();
   const int w = m.options.width, h = m.options.height;
   m.gl.BindFramebuffer(GL_READ_FRAMEBUFFER, m.resolve_fbo);
-  glReadBuffer(GL_COLOR_ATTACHMENT0);
-  glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, m.scratch.data());
+  m.gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
+  m.gl.ReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, m.scratch.data());
   m.check_errors("Renderer::read");
   const std::size_t row = std::size_t(w) * 4;
   for (int y = 0; y < h; ++y)

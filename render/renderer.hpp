@@ -60,6 +60,8 @@ class Renderer {
     long triangles = 0, shadow_triangles = 0;
   };
   FrameStats stats() const;
+  // Waits until the last draw() is rasterized (glFinish; read() waits by itself): for timing.
+  void finish();
 
  private:
   struct Impl;

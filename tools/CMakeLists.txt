@@ -30,7 +30,7 @@ endif()
 # Renderer benchmarks: ms per frame by stage (draw, readback, PNG encoding).
 if(benchmark_FOUND AND LOOPSIM_BUILD_BENCHMARKS AND LOOPSIM_WITH_RENDER)
   add_executable(loopsim_bench_render bench/bench_render.cpp)
-  target_link_libraries(loopsim_bench_render PRIVATE loopsim::render PkgConfig::OSMESA benchmark::benchmark)
+  target_link_libraries(loopsim_bench_render PRIVATE loopsim::render benchmark::benchmark)
   target_compile_definitions(loopsim_bench_render PRIVATE LOOPSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
   set_target_properties(loopsim_bench_render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 endif()

@@ -124,20 +124,15 @@ Camera camera() {
 
 // Waits until the frame is drawn: reading one pixel of the resolved image (draw() leaves it bound
 // for reading) waits for the frame's work, as glFinish does (both measured the same).
-void wait_for_frame() {
-  std::uint8_t pixel[4];
-  glReadPixels(0, 0, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE, pixel);
-  benchmark::DoNotOptimize(pixel);
-}
 
 void BM_Draw(benchmark::State& state) {
   Renderer r(options(state));
   const auto items = scene();
   r.draw(items, camera());  // shader variants are compiled on first use
-  wait_for_frame();
+  r.finish();
   for (auto _ : state) {
     r.draw(items, camera());
-    wait_for_frame();
+    r.finish();
   }
 }
 
@@ -145,7 +140,7 @@ void BM_Readback(benchmark::State& state) {
   Renderer r(options(state));
   const auto items = scene();
   r.draw(items, camera());
-  wait_for_frame();
+  r.finish();
   for (auto _ : state) benchmark::DoNotOptimize(r.read().rgba.data());
 }
 
@@ -219,10 +214,10 @@ void BM_VehicleDraw(benchmark::State& state) {
   const Vehicle& v = vehicle();
   Renderer r(vehicle_options(state));
   r.draw(v.items, v.camera);
-  wait_for_frame();
+  r.finish();
   for (auto _ : state) {
     r.draw(v.items, v.camera);
-    wait_for_frame();
+    r.finish();
   }
   state.counters["triangles"] = static_cast<double>(r.stats().triangles);
   state.counters["shadow_triangles"] = static_cast<double>(r.stats().shadow_triangles);
@@ -263,10 +258,10 @@ void BM_MillionTriangles(benchmark::State& state) {
   o.level_of_detail = state.range(1) != 0;
   Renderer r(o);
   r.draw(items, c);  // loads, simplifies and uploads the mesh
-  wait_for_frame();
+  r.finish();
   for (auto _ : state) {
     r.draw(items, c);
-    wait_for_frame();
+    r.finish();
   }
 }
 
