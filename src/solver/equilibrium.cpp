@@ -3,6 +3,7 @@
 #include <Eigen/LU>
 #include <cmath>
 
+#include "common/numerics.hpp"
 #include "dynamics/constraints.hpp"
 #include "dynamics/force_element.hpp"
 #include "model/state.hpp"
@@ -69,6 +70,22 @@ struct System {
   }
 };
 
+// The Newton step K d = rhs, K = [G −Aᵀ; A 0] (n + rows unknowns, dense, square). Partial pivoting
+// (blocked: 0.45 against 2.6 ms for full pivoting at the J-turn's 206 unknowns) when its solution's
+// backward error is what a stable elimination leaves — within γ_N ρ (‖K‖ ‖d‖ + ‖rhs‖), ρ = 10³ a
+// growth factor partial pivoting rarely reaches (Higham, Accuracy and Stability, §9.4) — and
+// full pivoting otherwise: at a singular K (a held coordinate repeating a constraint), whose
+// consistent systems it still solves.
+VecX newton_step(const MatX& K, const VecX& rhs) {
+  const VecX d = K.partialPivLu().solve(rhs);
+  if (d.allFinite()) {
+    const double bound = 1e3 * numerics::gamma(static_cast<int>(K.rows())) *
+                         (K.cwiseAbs().rowwise().sum().maxCoeff() * d.cwiseAbs().maxCoeff() + rhs.cwiseAbs().maxCoeff());
+    if ((K * d - rhs).cwiseAbs().maxCoeff() <= bound) return d;
+  }
+  return K.fullPivLu().solve(rhs);
+}
+
 }  // namespace
 
 EquilibriumResult solve_equilibrium(const Model& model, const Effects& effects, VecX& q, const std::vector<HeldScalar>& held,
@@ -119,7 +136,7 @@ EquilibriumResult solve_equilibrium(const Model& model, const Effects& effects, 
     K.bottomLeftCorner(mc, n) = A;
     VecX rhs(n + mc);
     rhs << -g, -c;
-    const VecX d = K.fullPivLu().solve(rhs);
+    const VecX d = newton_step(K, rhs);
     if (!d.allFinite()) return res;
     // Backtracking on the merit max(|g|, 1e6·|c|) (forces in N against violations in m).
     const double f0 = merit(g, c);
