@@ -1,5 +1,6 @@
 #include "solver/mobility.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -54,6 +55,8 @@ GenericRank generic_rank(const Model& model, const VecX& q, const MobilityOption
   GenericRank g;
   g.rank_at_q = g.rank = constraint_rank(model, q, options.rank_tolerance, &g.redundant_rows);
   g.q_generic = q;
+  // A rank already as large as Φ_q's size allows cannot be exceeded at another pose: no samples.
+  if (g.rank >= std::min(model.ncn(), model.ngc())) return g;
   Perturbation perturb(0xC0FFEEu);
   const double L = characteristic_length(model);
   for (int k = 0; k < options.samples && model.ncn() > 0; ++k) {
