@@ -26,6 +26,7 @@ loopsim_add_test(test_force_elements dynamics/test_force_elements.cpp)
 loopsim_add_test(test_vehicle_inputs parse/test_vehicle_inputs.cpp)
 loopsim_add_test(test_solver solver/test_mobility.cpp)
 loopsim_add_test(test_kkt_block solver/test_kkt_block.cpp)
+target_include_directories(test_kkt_block PRIVATE ${PROJECT_SOURCE_DIR}/tools/bench)  # chain_models.hpp: the benchmarks' models
 loopsim_add_test(test_sim sim/test_simulation.cpp sim/test_stepping.cpp)
 loopsim_add_test(test_adams benchmarks/test_adams.cpp)
 loopsim_add_test(test_iftomm benchmarks/test_iftomm.cpp)

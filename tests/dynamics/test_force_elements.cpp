@@ -1153,83 +1153,59 @@ TEST(Equilibrium, SpringColumnSettlesAtTheAnalyticHeight) {
               std::abs(joint_coordinate(m, 0, q, kNaN) - x_star), r.iterations, r.force_residual);
 }
 
+// A carriage on a horizontal prismatic joint (neutral along x: nothing acts along it) carrying a
+// 2 kg mass on a vertical spring (k = 2000 N/m, free length 0.5 m).
+Model carriage_with_spring_column() {
+  return test::build(test::robot(R"(  <link name="ground"/>
+  <link name="carriage"><inertial><mass value="5"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  <link name="mass"><inertial><mass value="2"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <joint name="track" type="prismatic"><parent link="ground"/><child link="carriage"/><axis xyz="1 0 0"/>
+    <limit lower="-1" upper="1" effort="100" velocity="10"/></joint>
+  <joint name="lift" type="prismatic"><parent link="carriage"/><child link="mass"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="100" velocity="10"/></joint>
+  <spring_damper name="s" stiffness="2000" free_length="0.5">
+    <predecessor link="carriage"/>
+    <successor link="mass"/>
+  </spring_damper>
+)"));
+}
+
+// Holds the carriage's x at `target`.
+HeldScalar carriage_x(const Model& m, double target) {
+  const int carriage = m.find_body("carriage"), n = m.ngc();
+  return {"carriage x",
+          [carriage, n](const VecX& qq, Eigen::Matrix<double, 1, Eigen::Dynamic>* g) {
+            if (g) {
+              g->setZero(n);
+              (*g)(6 * carriage) = 1.0;
+            }
+            return body_position(qq, carriage).x();
+          },
+          target};
+}
+
 TEST(Equilibrium, HeldScalarKeepsItsTarget) {
   // A carriage on a horizontal prismatic joint (neutral along x: nothing acts along it) carries the
   // spring column. Holding the carriage's x at 0.3 (started at 0.1) makes the equilibrium unique;
-  // the column still settles at L0 − m g / k above the carriage.
-  const Model m = test::build(test::robot(R"(  <link name="ground"/>
-  <link name="carriage"><inertial><mass value="5"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
-  <link name="mass"><inertial><mass value="2"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
-  <joint name="track" type="prismatic"><parent link="ground"/><child link="carriage"/><axis xyz="1 0 0"/>
-    <limit lower="-1" upper="1" effort="100" velocity="10"/></joint>
-  <joint name="lift" type="prismatic"><parent link="carriage"/><child link="mass"/><axis xyz="0 0 1"/>
-    <limit lower="-1" upper="1" effort="100" velocity="10"/></joint>
-  <spring_damper name="s" stiffness="2000" free_length="0.5">
-    <predecessor link="carriage"/>
-    <successor link="mass"/>
-  </spring_damper>
-)"));
+  // the column still settles at L0 − m g / k above the carriage. Held twice (two identical rows),
+  // the Newton system is singular but consistent, and each step must still solve it (partial
+  // pivoting where the backward error allows, full pivoting otherwise): the same equilibrium.
+  const Model m = carriage_with_spring_column();
   Scene s = scene_with({"gravity", "springs"});
   s.gravity = Vec3(0, 0, -9.81);
   const Effects rest = static_effects(make_effects(m, s));
-  const int carriage = m.find_body("carriage"), n = m.ngc();
+  const int carriage = m.find_body("carriage");
   ASSERT_GE(carriage, 0);
-  std::vector<HeldScalar> held{{"carriage x",
-                                [&](const VecX& qq, Eigen::Matrix<double, 1, Eigen::Dynamic>* g) {
-                                  if (g) {
-                                    g->setZero(n);
-                                    (*g)(6 * carriage) = 1.0;
-                                  }
-                                  return body_position(qq, carriage).x();
-                                },
-                                0.3}};
-  VecX q = forward_kinematics(m, {{"track", 0.1}, {"lift", 0.6}});
-  EquilibriumOptions o;
-  const EquilibriumResult r = solve_equilibrium(m, rest, q, held, o);
-  EXPECT_TRUE(r.converged);
-  // The held row is enforced like Φ, to constraint_tolerance (1e-10).
-  EXPECT_NEAR(body_position(q, carriage).x(), 0.3, 1e-10);
-  const int lift = m.find_joint("lift");
-  // As above: residual ≤ 1e-6 N over k = 2000 N/m.
-  EXPECT_NEAR(joint_coordinate(m, lift, q, kNaN), 0.5 - 2 * 9.81 / 2000, 1e-9);
-}
-
-// The same carriage held twice at x = 0.3 (two identical held rows): the Newton system is singular
-// but consistent, and each step still solves it (the solution the backward-error check accepts,
-// or full pivoting's); the equilibrium is the one above.
-TEST(Equilibrium, ASingularNewtonSystemIsSolvedByFullPivoting) {
-  const Model m = test::build(test::robot(R"(  <link name="ground"/>
-  <link name="carriage"><inertial><mass value="5"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
-  <link name="mass"><inertial><mass value="2"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
-  <joint name="track" type="prismatic"><parent link="ground"/><child link="carriage"/><axis xyz="1 0 0"/>
-    <limit lower="-1" upper="1" effort="100" velocity="10"/></joint>
-  <joint name="lift" type="prismatic"><parent link="carriage"/><child link="mass"/><axis xyz="0 0 1"/>
-    <limit lower="-1" upper="1" effort="100" velocity="10"/></joint>
-  <spring_damper name="s" stiffness="2000" free_length="0.5">
-    <predecessor link="carriage"/>
-    <successor link="mass"/>
-  </spring_damper>
-)"));
-  Scene s = scene_with({"gravity", "springs"});
-  s.gravity = Vec3(0, 0, -9.81);
-  const Effects rest = static_effects(make_effects(m, s));
-  const int carriage = m.find_body("carriage"), n = m.ngc();
-  ASSERT_GE(carriage, 0);
-  const HeldScalar x{"carriage x",
-                     [&](const VecX& qq, Eigen::Matrix<double, 1, Eigen::Dynamic>* g) {
-                       if (g) {
-                         g->setZero(n);
-                         (*g)(6 * carriage) = 1.0;
-                       }
-                       return body_position(qq, carriage).x();
-                     },
-                     0.3};
-  VecX q = forward_kinematics(m, {{"track", 0.1}, {"lift", 0.6}});
-  const EquilibriumResult r = solve_equilibrium(m, rest, q, {x, x}, EquilibriumOptions{});
-  EXPECT_TRUE(r.converged);
-  EXPECT_NEAR(body_position(q, carriage).x(), 0.3, 1e-10);  // constraint_tolerance
-  // Residual ≤ 1e-6 N over k = 2000 N/m, as above.
-  EXPECT_NEAR(joint_coordinate(m, m.find_joint("lift"), q, kNaN), 0.5 - 2 * 9.81 / 2000, 1e-9);
+  const HeldScalar x = carriage_x(m, 0.3);
+  for (const std::vector<HeldScalar>& held : {std::vector<HeldScalar>{x}, std::vector<HeldScalar>{x, x}}) {
+    VecX q = forward_kinematics(m, {{"track", 0.1}, {"lift", 0.6}});
+    const EquilibriumResult r = solve_equilibrium(m, rest, q, held, EquilibriumOptions{});
+    EXPECT_TRUE(r.converged) << held.size() << " held";
+    // The held row is enforced like Φ, to constraint_tolerance (1e-10).
+    EXPECT_NEAR(body_position(q, carriage).x(), 0.3, 1e-10) << held.size() << " held";
+    // As above: residual ≤ 1e-6 N over k = 2000 N/m.
+    EXPECT_NEAR(joint_coordinate(m, m.find_joint("lift"), q, kNaN), 0.5 - 2 * 9.81 / 2000, 1e-9) << held.size() << " held";
+  }
 }
 
 TEST(Equilibrium, WheelSettlesOnItsTyreSpring) {

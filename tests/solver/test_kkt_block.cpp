@@ -40,6 +40,7 @@
 #include "solver/kkt.hpp"
 #include "solver/mobility.hpp"
 #include "test_util.hpp"
+#include "chain_models.hpp"  // tools/bench
 
 namespace loopsim {
 namespace {
@@ -51,52 +52,8 @@ Model load(const std::string& path) {
   return load_model(path, {}, d);
 }
 
-LinkSpec bar(const std::string& name, const Vec3& com) {
-  LinkSpec l;
-  l.name = name;
-  InertialSpec in;
-  in.X_LI.p = com;
-  in.mass = 1.0;
-  in.inertia = Vec3(1.0 / 12.0, 1e-4, 1.0 / 12.0).asDiagonal();  // 1 m slender bar along y
-  l.inertial = in;
-  return l;
-}
-
-JointSpec revolute(const std::string& name, const std::string& parent, const std::string& child, const Vec3& at) {
-  JointSpec j;
-  j.name = name;
-  j.type = JointType::Revolute;
-  j.parent = parent;
-  j.child = child;
-  j.X_PJ.p = at;
-  j.axis = Vec3::UnitZ();
-  return j;
-}
-
-// The N four-bar chain of tools/bench/bench_solver.cpp: N + 1 cranks on ground pivots 1 m apart,
-// N couplers closing on the next crank with a revolute loop (three redundant rows per loop).
-Model four_bar_chain(int n) {
-  RobotSpec spec;
-  spec.name = "four_bar_chain";
-  spec.file = "generated";
-  spec.links.push_back(LinkSpec{"ground", {}, {}, {}, {}});
-  for (int k = 0; k <= n; ++k) {
-    spec.links.push_back(bar("crank" + std::to_string(k), Vec3(0, 0.5, 0)));
-    spec.joints.push_back(revolute("pivot" + std::to_string(k), "ground", "crank" + std::to_string(k), Vec3(k, 0, 0)));
-  }
-  for (int k = 0; k < n; ++k) {
-    LinkSpec c = bar("coupler" + std::to_string(k), Vec3(0.5, 0, 0));
-    c.inertial->inertia = Vec3(1e-4, 1.0 / 12.0, 1.0 / 12.0).asDiagonal();
-    spec.links.push_back(c);
-    spec.joints.push_back(revolute("hang" + std::to_string(k), "crank" + std::to_string(k), "coupler" + std::to_string(k), Vec3(0, 1, 0)));
-    JointSpec loop = revolute("close" + std::to_string(k), "coupler" + std::to_string(k), "crank" + std::to_string(k + 1), Vec3(1, 0, 0));
-    loop.is_loop = true;
-    loop.X_CJ.p = Vec3(0, 1, 0);
-    spec.loops.push_back(loop);
-  }
-  Diagnostics d;
-  return build_model(spec, d);
-}
+// The four-bar chains of tools/bench/bench_solver.cpp.
+using chain_models::four_bar_chain;
 
 struct Case {
   std::string name;
