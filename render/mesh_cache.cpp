@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <system_error>
+#include <unordered_map>
 
 #include <assimp/Importer.hpp>
 #include <assimp/config.h>
@@ -43,17 +44,22 @@ bool closed_outward(const std::vector<float>& v, const std::vector<std::uint32_t
   // Each vertex to the first with the same position (bit for bit).
   std::vector<std::uint32_t> weld(idx.size());
   meshopt_generateShadowIndexBuffer(weld.data(), idx.data(), idx.size(), v.data(), nv, 3 * sizeof(float), 6 * sizeof(float));
+  const auto p = [&](std::uint32_t k) { return Eigen::Vector3d(v[6 * k], v[6 * k + 1], v[6 * k + 2]); };
+  // Connected components (union-find over welded vertices): each must enclose its own positive
+  // volume — a mesh of two solids, one wound inwards, is not closed even if the sum is positive.
+  std::vector<std::uint32_t> parent(nv);
+  for (std::uint32_t k = 0; k < nv; ++k) parent[k] = k;
+  const auto root = [&](std::uint32_t k) {
+    while (parent[k] != k) k = parent[k] = parent[parent[k]];
+    return k;
+  };
   std::vector<std::uint64_t> edges;
   edges.reserve(weld.size());
-  double volume = 0.0;
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
   for (std::size_t t = 0; t < weld.size(); t += 3) {
     const std::uint32_t a = weld[t], b = weld[t + 1], c = weld[t + 2];
     if (a == b || b == c || c == a) continue;  // degenerate: no area, no edges
-    const auto p = [&](std::uint32_t k) { return Eigen::Vector3d(v[6 * k], v[6 * k + 1], v[6 * k + 2]); };
-    const Eigen::Vector3d A = p(a), B = p(b), C = p(c);
-    volume += A.dot(B.cross(C));  // six times the tetrahedron's signed volume with the origin
-    lo = lo.cwiseMin(A.cwiseMin(B).cwiseMin(C)), hi = hi.cwiseMax(A.cwiseMax(B).cwiseMax(C));
+    parent[root(b)] = root(a);
+    parent[root(c)] = root(a);
     for (const auto& [x, y] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}})
       edges.push_back(std::uint64_t(x) << 32 | y);
   }
@@ -62,10 +68,32 @@ bool closed_outward(const std::vector<float>& v, const std::vector<std::uint32_t
   if (std::adjacent_find(edges.begin(), edges.end()) != edges.end()) return false;  // an edge used twice one way
   for (std::uint64_t e : edges)
     if (!std::binary_search(edges.begin(), edges.end(), (e << 32) | (e >> 32))) return false;  // a border edge
-  // Positive, and not a flat shell (both sides of a sheet pair up too): above rounding of the sum,
-  // whose terms are products of three coordinates of the bounding box's size.
-  const double size = (hi - lo).norm();
-  return volume > 1e-12 * size * size * size * double(edges.size());
+  // Per component: six times the enclosed volume (tetrahedra from the component's first vertex, so
+  // that a mesh far from its origin loses no digits), its extent and its triangle count.
+  struct Component {
+    Eigen::Vector3d origin, lo, hi;
+    double volume = 0.0;
+    long triangles = 0;
+  };
+  std::unordered_map<std::uint32_t, Component> components;
+  for (std::size_t t = 0; t < weld.size(); t += 3) {
+    const std::uint32_t a = weld[t], b = weld[t + 1], c = weld[t + 2];
+    if (a == b || b == c || c == a) continue;
+    const Eigen::Vector3d A = p(a), B = p(b), C = p(c);
+    auto [it, fresh] = components.try_emplace(root(a));
+    Component& k = it->second;
+    if (fresh) k.origin = A, k.lo = k.hi = A;
+    k.volume += (A - k.origin).dot((B - k.origin).cross(C - k.origin));
+    k.lo = k.lo.cwiseMin(A.cwiseMin(B).cwiseMin(C)), k.hi = k.hi.cwiseMax(A.cwiseMax(B).cwiseMax(C));
+    ++k.triangles;
+  }
+  // Positive, and not a flat shell (both sides of a sheet pair up too): above the rounding of the
+  // sum, whose terms are products of three coordinates of the component's size.
+  for (const auto& [r, k] : components) {
+    const double size = (k.hi - k.lo).norm();
+    if (!(k.volume > 1e-12 * size * size * size * double(k.triangles))) return false;
+  }
+  return true;
 }
 
 MeshData load_mesh_file(const std::string& path_in) {

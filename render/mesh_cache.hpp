@@ -33,7 +33,7 @@ MeshData load_mesh_file(const std::string& path);
 
 // True when the triangles bound solids wound outwards: with vertices welded by position (normals
 // may split them at creases), every directed edge (a, b) occurs once and its reverse (b, a) once,
-// and the enclosed signed volume is positive. From outside such a mesh no back face is ever seen,
+// and every connected component encloses a positive signed volume. From outside such a mesh no back face is ever seen,
 // so the renderer culls them (and stores back faces in the shadow map); CAD exports of solids are
 // usually closed. Degenerate triangles are ignored; a mesh with an open border, a non-manifold or
 // inconsistently wound edge, or inward winding is not closed and is drawn from both sides.

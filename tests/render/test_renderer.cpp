@@ -383,7 +383,8 @@ std::string fine_sphere_obj(int n) {
 // closed_outward against meshes whose topology is known: the test files (a cube with split
 // normals at its edges, tetrahedra) and the sphere are closed solids; the same triangles reversed
 // (inward), with one face missing (a border), with a face doubled (an edge used twice one way),
-// and a sheet drawn from both sides (its edges pair up, its volume is zero) are not.
+// a sheet drawn from both sides (its edges pair up, its volume is zero), and two solids one of
+// which is wound inwards are not.
 TEST(Meshes, ClosedSolidsAreToldFromOpenInwardAndFlatMeshes) {
   MeshCache cache;
   for (const char* file : {"cube.obj", "tetra.stl", "tetra.dae"}) EXPECT_TRUE(cache.get(render_data(file))->closed) << file;
@@ -404,6 +405,18 @@ TEST(Meshes, ClosedSolidsAreToldFromOpenInwardAndFlatMeshes) {
   std::vector<std::uint32_t> sheet(idx.begin(), idx.begin() + 6);  // one face, both windings
   for (std::size_t t = 0; t < 6; t += 3) sheet.insert(sheet.end(), {idx[t], idx[t + 2], idx[t + 1]});
   EXPECT_FALSE(closed_outward(cube->vertices, sheet));
+  // Two solids: a second, half-size cube beside the first, wound outwards (closed) or inwards (not
+  // closed, though the total volume, 1 − 1/8, is positive: each component must be).
+  std::vector<float> two = cube->vertices;
+  for (std::size_t k = 0; k < cube->vertices.size(); k += 6)
+    two.insert(two.end(), {0.5f * cube->vertices[k] + 3.0f, 0.5f * cube->vertices[k + 1], 0.5f * cube->vertices[k + 2],
+                           cube->vertices[k + 3], cube->vertices[k + 4], cube->vertices[k + 5]});
+  const auto n = static_cast<std::uint32_t>(cube->vertex_count());
+  std::vector<std::uint32_t> both = idx, mixed = idx;
+  for (std::uint32_t k : idx) both.push_back(k + n);
+  for (std::uint32_t k : inward) mixed.push_back(k + n);
+  EXPECT_TRUE(closed_outward(two, both));
+  EXPECT_FALSE(closed_outward(two, mixed));
   EXPECT_FALSE(closed_outward(cube->vertices, {}));
   EXPECT_FALSE(closed_outward(cube->vertices, {0, 1, 99999}));  // an index past the vertices
 }
