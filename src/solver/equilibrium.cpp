@@ -70,13 +70,13 @@ struct System {
   }
 };
 
-// The Newton step K d = rhs, K = [G −Aᵀ; A 0] (n + rows unknowns, dense, square). Partial pivoting
-// (blocked: 0.45 against 2.6 ms for full pivoting at the J-turn's 206 unknowns) when its solution's
-// backward error is what a stable elimination leaves — within γ_N ρ (‖K‖ ‖d‖ + ‖rhs‖), ρ = 10³ a
-// growth factor partial pivoting rarely reaches (Higham, Accuracy and Stability, §9.4) — and
-// full pivoting otherwise: at a singular K (a held coordinate repeating a constraint), whose
-// consistent systems it still solves.
-VecX newton_step(const MatX& K, const VecX& rhs) {
+}  // namespace
+
+// Partial pivoting (blocked: 0.45 against 2.6 ms for full pivoting at the J-turn's 206 unknowns)
+// when its solution's backward error is what a stable elimination leaves — within γ_N ρ (‖K‖ ‖d‖ +
+// ‖rhs‖), ρ = 10³ a growth factor partial pivoting rarely reaches (Higham, Accuracy and Stability,
+// §9.4) — and full pivoting otherwise.
+VecX solve_dense_checked(const MatX& K, const VecX& rhs) {
   const VecX d = K.partialPivLu().solve(rhs);
   if (d.allFinite()) {
     const double bound = 1e3 * numerics::gamma(static_cast<int>(K.rows())) *
@@ -85,8 +85,6 @@ VecX newton_step(const MatX& K, const VecX& rhs) {
   }
   return K.fullPivLu().solve(rhs);
 }
-
-}  // namespace
 
 EquilibriumResult solve_equilibrium(const Model& model, const Effects& effects, VecX& q, const std::vector<HeldScalar>& held,
                                     const EquilibriumOptions& options) {
@@ -136,7 +134,7 @@ EquilibriumResult solve_equilibrium(const Model& model, const Effects& effects, 
     K.bottomLeftCorner(mc, n) = A;
     VecX rhs(n + mc);
     rhs << -g, -c;
-    const VecX d = newton_step(K, rhs);
+    const VecX d = solve_dense_checked(K, rhs);
     if (!d.allFinite()) return res;
     // Backtracking on the merit max(|g|, 1e6·|c|) (forces in N against violations in m).
     const double f0 = merit(g, c);

@@ -48,6 +48,11 @@ struct EquilibriumResult {
   VecX held_multipliers;
 };
 
+// K d = rhs for a dense square K, as the equilibrium's Newton step K = [G −Aᵀ; A 0] needs: partial
+// pivoting where its backward error is that of a stable elimination, else full pivoting (where
+// partial pivoting's growth is large, as on Wilkinson's matrix).
+VecX solve_dense_checked(const MatX& K, const VecX& rhs);
+
 // Solves from q (on or near the manifold) in place. `effects` should hold the effects at rest
 // (static_effects()).
 EquilibriumResult solve_equilibrium(const Model& model, const Effects& effects, VecX& q, const std::vector<HeldScalar>& held,

@@ -8,6 +8,8 @@
 // worst errors are printed ("[measured] ...") so they can be quoted.
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -20,6 +22,7 @@
 #include "dynamics/kinematics.hpp"
 #include "solver/equilibrium.hpp"
 #include "solver/perturbation.hpp"
+#include "common/numerics.hpp"
 #include "test_util.hpp"
 #include "vehicle/tires.hpp"
 #include "vehicle/vehicle_control.hpp"
@@ -1188,8 +1191,8 @@ TEST(Equilibrium, HeldScalarKeepsItsTarget) {
   // A carriage on a horizontal prismatic joint (neutral along x: nothing acts along it) carries the
   // spring column. Holding the carriage's x at 0.3 (started at 0.1) makes the equilibrium unique;
   // the column still settles at L0 − m g / k above the carriage. Held twice (two identical rows),
-  // the Newton system is singular but consistent, and each step must still solve it (partial
-  // pivoting where the backward error allows, full pivoting otherwise): the same equilibrium.
+  // the Newton system is singular but consistent, and each step must still solve it: the same
+  // equilibrium.
   const Model m = carriage_with_spring_column();
   Scene s = scene_with({"gravity", "springs"});
   s.gravity = Vec3(0, 0, -9.81);
@@ -1206,6 +1209,39 @@ TEST(Equilibrium, HeldScalarKeepsItsTarget) {
     // As above: residual ≤ 1e-6 N over k = 2000 N/m.
     EXPECT_NEAR(joint_coordinate(m, m.find_joint("lift"), q, kNaN), 0.5 - 2 * 9.81 / 2000, 1e-9) << held.size() << " held";
   }
+}
+
+// The Newton step's solver on both of its branches. A well-conditioned random system (N = 200):
+// partial pivoting's answer, with the backward error of a stable solve (γ_N ‖K‖ ‖d‖, the bound the
+// check uses before its growth allowance). Wilkinson's matrix (1 on the diagonal, −1 below it, 1
+// in the last column; N = 60), on which partial pivoting's growth is 2^(N−1) (Higham, §9.4): its
+// answer errs by O(1) and the check turns to full pivoting, which recovers x to rounding.
+TEST(Equilibrium, DenseStepIsPartialPivotingUnlessItsBackwardErrorIsTooLarge) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const int n = 200;
+  MatX K(n, n);
+  VecX rhs(n);
+  for (int i = 0; i < n; ++i) {
+    rhs(i) = u(rng);
+    for (int j = 0; j < n; ++j) K(i, j) = u(rng) + (i == j ? 4.0 : 0.0);
+  }
+  const VecX d = solve_dense_checked(K, rhs);
+  EXPECT_EQ(d, VecX(K.partialPivLu().solve(rhs)));
+  EXPECT_LE((K * d - rhs).cwiseAbs().maxCoeff(),
+            numerics::gamma(n) * K.cwiseAbs().rowwise().sum().maxCoeff() * d.cwiseAbs().maxCoeff());
+
+  const int w = 60;
+  MatX W = MatX::Identity(w, w);
+  for (int i = 0; i < w; ++i) {
+    for (int j = 0; j < i; ++j) W(i, j) = -1.0;
+    W(i, w - 1) = 1.0;
+  }
+  const VecX x_true = VecX::LinSpaced(w, 1.0, 2.0);
+  const VecX b = W * x_true;
+  EXPECT_GT((VecX(W.partialPivLu().solve(b)) - x_true).cwiseAbs().maxCoeff(), 1.0);  // the growth's damage
+  // Full pivoting's growth here is small: x to a few hundred roundings of its size (measured 1.2e-14).
+  EXPECT_LE((solve_dense_checked(W, b) - x_true).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 TEST(Equilibrium, WheelSettlesOnItsTyreSpring) {
