@@ -827,7 +827,7 @@ class Reader {
       else if (key == "compression") {
         int level = -1;
         if (!v.node.IsScalar() || !YAML::convert<int>::decode(v.node, level) || level < 0 || level > 9)
-          fail_type(v, "a zlib level 0 .. 9");
+          fail_type(v, "a deflate level 0 .. 9");
         r.compression = level;
       } else if (key == "up") {
         r.up = vec3(v);

@@ -310,7 +310,7 @@ const std::vector<ErrorCase> kErrorCases = {
     {"RenderOrbitPeriodZero", kModel + "render:\n  camera: {mode: orbit, period: 0}\n", 3,
      "'render.camera.period' must be a positive number, not '0'"},
     {"RenderCompressionOutOfRange", kModel + "render:\n  compression: 10\n", 3,
-     "'render.compression' must be a zlib level 0 .. 9, not '10'"},
+     "'render.compression' must be a deflate level 0 .. 9, not '10'"},
     {"RenderSamplesZero", kModel + "render:\n  samples: 0\n", 3, "'render.samples' must be a positive integer, not '0'"},
     {"RenderUpZero", kModel + "render:\n  up: [0, 0, 0]\n", 3, "'render.up' must not be the zero vector"},
     {"RenderShadowsNotABool", kModel + "render:\n  shadows: sometimes\n", 3,

@@ -1,7 +1,7 @@
 // Renderer benchmarks (Google Benchmark): milliseconds per frame by stage at 640×480 and
 // 1280×720 — draw (20 bodies and one 1280-triangle mesh, lit checker ground, 2048² shadow map,
 // 4× MSAA, waited for so that llvmpipe's rasterizer threads are included), readback
-// (glReadPixels + row flip), and PNG encoding at zlib level 1. Real (wall) time: llvmpipe draws on
+// (glReadPixels + row flip), and PNG encoding at deflate level 1 (libdeflate). Real (wall) time: llvmpipe draws on
 // its own threads. Medians:
 //   build/loopsim_bench_render --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
