@@ -14,6 +14,7 @@
 
 #include "dynamics/constraints.hpp"
 #include "dynamics/kinematics.hpp"
+#include "render/mesh_cache.hpp"
 #include "render/overlay.hpp"
 #include "io/files.hpp"
 #include "render/png_io.hpp"
@@ -31,6 +32,18 @@ FrameWriter::FrameWriter(const Model& model, const render::FrameSettings& settin
     if (follow_link_ < 0)
       throw InputError({model.file, 0}, "render.camera.link names unknown link '" + settings_.follow_link + "'");
   }
+  // Every mesh read before the first frame (and before the run): a file assimp cannot read is bad
+  // input at the link that names it, not a failure in the middle of the frames.
+  for (const Link& link : model.links)
+    for (const VisualSpec& visual : link.visuals) {
+      if (visual.geometry.kind != GeometrySpec::Kind::Mesh || visual.geometry.mesh_path.empty()) continue;
+      try {
+        render::MeshCache::shared().get(visual.geometry.mesh_path);
+      } catch (const std::exception& e) {
+        throw InputError(link.where, "link '" + link.name + "': its visual mesh (" + visual.geometry.mesh_uri +
+                                         ") cannot be read: " + SourceLocation::one_line(e.what()));
+      }
+    }
   fs::create_directories(frames_dir_);
   for (const auto& e : fs::directory_iterator(frames_dir_))
     if (e.path().filename().string().rfind("frame_", 0) == 0 || e.path().filename().string().rfind("index.csv.tmp", 0) == 0)

@@ -243,11 +243,13 @@ RunOutcome run_scene(const RunRequest& o) {
   RunResult r;
   std::string frames_note;
   out.simulated = true;
+  bool render_failed = false;  // a sink threw (the frames): not the simulation's failure
   try {
     r = sim->run(state, raw, progress);
   } catch (const std::exception& e) {
     r.ok = false;
     r.failure = std::string("rendering failed: ") + e.what();
+    render_failed = true;
   }
   // Every file closed and checked: a run whose data did not reach the disk is not a success.
   // Outputs lost after the step loop (a close, the frames, the plot, summary.json); r.output_failed
@@ -408,7 +410,8 @@ RunOutcome run_scene(const RunRequest& o) {
     out.error = m.str();
     return out;
   }
-  if (!r.ok) return failed(at + ": error: the simulation failed at " + SourceLocation::one_line(r.failure));
+  if (!r.ok)
+    return failed(at + ": error: " + (render_failed ? "" : "the simulation failed at ") + SourceLocation::one_line(r.failure));
   out.exit = RunExit::Ok;
   return out;
 }

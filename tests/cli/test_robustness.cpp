@@ -393,6 +393,30 @@ TEST(Hostile, WithoutTheRendererFramesAreBadInputAtTheRenderBlock) {
   fs::remove_all(dir);
 }
 
+// Mesh files assimp cannot read (a face naming vertices the file does not have, an empty file:
+// cases of assimp's own invalid test models) are bad input at the link that names them: exit 2,
+// one line with the URDF's line and the file, before the run and before any frame.
+TEST(Hostile, AnUnreadableMeshIsBadInputAtItsLink) {
+  if (!test::kRenderBuilt) GTEST_SKIP() << "this loopsim has no renderer (a mesh is not read without frames)";
+  const fs::path dir = test::fresh_dir("bad_mesh");
+  fs::create_directories(dir);
+  const std::vector<std::pair<std::string, std::string>> meshes = {
+      {"face.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n"}, {"empty.obj", ""}};
+  for (const auto& [file, text] : meshes) {
+    std::ofstream(dir / file) << text;
+    std::ofstream(dir / "m.urdf") << pendulum_urdf("arm", "pivot", "0 1 0",
+                                                   "<visual><geometry><mesh filename=\"" + file + "\"/></geometry></visual>");
+    const fs::path scene = write_scene(dir, "m.yaml", (dir / "m.urdf").string(),
+                                       "render: {enabled: true, fps: 10, width: 64, height: 48}\n");
+    const fs::path out = dir / ("out_" + file);
+    const CliRun r = run_cli("run " + scene.string() + " --quiet --out " + out.string() + " --set duration=0.1");
+    EXPECT_EQ(r.status, 2) << file << ": " << r.err;
+    expect_one_error_line(r, (dir / "m.urdf").string() + ":4: error: ", "link 'arm': its visual mesh (" + file + ") cannot be read: ");
+    EXPECT_FALSE(fs::exists(out / "frames" / "frame_000000.png")) << file;
+  }
+  fs::remove_all(dir);
+}
+
 TEST(Hostile, NamesWithCommasAndQuotesAreQuotedInCsvHeaders) {
   const fs::path dir = test::fresh_dir("comma");
   fs::create_directories(dir);
