@@ -21,10 +21,7 @@ extern "C" const char* __lsan_default_options() { return "print_suppressions=0";
 
 namespace loopsim::render {
 
-namespace {
-
-const char* const kCreateError = "OSMesa could not create an OpenGL 3.3 core context: ";
-const char* const kLibrary = "libOSMesa.so.8";  // Debian 12's libosmesa6 (Mesa 22)
+const char* const kOsMesaLibrary = "libOSMesa.so.8";  // Debian 12's libosmesa6 (Mesa 22)
 
 // The OSMesa entry points, from libOSMesa opened once per process (and never closed: Mesa keeps
 // per-process state). Opening it costs ~20 ms of CPU (its LLVM's relocations), paid only by a
@@ -38,16 +35,16 @@ struct OsMesa {
   decltype(&::OSMesaGetProcAddress) GetProcAddress = nullptr;
 
   OsMesa() {
-    void* lib = dlopen(kLibrary, RTLD_NOW | RTLD_LOCAL);
+    void* lib = dlopen(kOsMesaLibrary, RTLD_NOW | RTLD_LOCAL);
     if (!lib) {
       const char* why = dlerror();
-      error = std::string("cannot load ") + kLibrary + " (" + (why ? why : "unknown error") +
+      error = std::string("cannot load ") + kOsMesaLibrary + " (" + (why ? why : "unknown error") +
               "; it is in the Debian package libosmesa6)";
       return;
     }
     const auto load = [&](auto& f, const char* name) {
       f = reinterpret_cast<std::remove_reference_t<decltype(f)>>(dlsym(lib, name));
-      if (!f) error += std::string(error.empty() ? std::string(kLibrary) + " lacks " : ", ") + name;
+      if (!f) error += std::string(error.empty() ? std::string(kOsMesaLibrary) + " lacks " : ", ") + name;
     };
     load(CreateContextAttribs, "OSMesaCreateContextAttribs");
     load(MakeCurrent, "OSMesaMakeCurrent");
@@ -57,6 +54,10 @@ struct OsMesa {
   }
 };
 
+namespace {
+
+const char* const kCreateError = "OSMesa could not create an OpenGL 3.3 core context: ";
+
 const OsMesa& osmesa() {
   static const OsMesa lib;  // thread-safe initialization
   if (!lib.error.empty()) throw RenderError(std::string(kCreateError) + lib.error);
@@ -65,8 +66,8 @@ const OsMesa& osmesa() {
 
 }  // namespace
 
-GlContext::GlContext() {
-  const OsMesa& os = osmesa();
+GlContext::GlContext() : os_(&osmesa()) {
+  const OsMesa& os = *os_;
   const int attribs[] = {OSMESA_FORMAT,
                          OSMESA_RGBA,
                          OSMESA_DEPTH_BITS,
@@ -119,13 +120,13 @@ GlContext::GlContext() {
 }
 
 GlContext::~GlContext() {
-  const OsMesa& os = osmesa();
+  const OsMesa& os = *os_;
   if (os.GetCurrentContext() == context_) os.MakeCurrent(nullptr, nullptr, 0, 0, 0);
   os.DestroyContext(context_);
 }
 
 void GlContext::make_current() {
-  const OsMesa& os = osmesa();
+  const OsMesa& os = *os_;
   if (os.GetCurrentContext() == context_) return;
   if (!os.MakeCurrent(context_, buffer_, GL_UNSIGNED_BYTE, 4, 4))
     throw RenderError("OSMesaMakeCurrent failed for the renderer's context");

@@ -91,6 +91,8 @@ struct GlFunctions {
 #undef LOOPSIM_GL_DECLARE
 };
 
+struct OsMesa;  // the OSMesa entry points, from libOSMesa opened at the first context (gl_context.cpp)
+
 // One OSMesa context with a tiny default framebuffer (the renderer draws into its own FBOs).
 // Creation throws RenderError: "OSMesa could not create an OpenGL 3.3 core context: ..." (also
 // when libOSMesa.so.8 cannot be loaded: the Debian package libosmesa6).
@@ -108,6 +110,7 @@ class GlContext {
   const std::string& description() const { return description_; }
 
  private:
+  const OsMesa* os_ = nullptr;
   OSMesaContext context_ = nullptr;
   unsigned char buffer_[4 * 4 * 4] = {};  // 4×4 RGBA default framebuffer, never drawn into
   GlFunctions gl_;
