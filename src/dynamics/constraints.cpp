@@ -24,6 +24,18 @@ BodyFrame frame_of(const VecX& q, int b) {
   return {body_quaternion(q, b).normalized().toRotationMatrix(), body_position(q, b), false};
 }
 
+// The bodies' rotations at q, computed once per evaluation (ConstraintWorkspace::rotation); a
+// term then reads its two frames instead of normalizing and converting two quaternions.
+void compute_rotations(const VecX& q, int nb, std::vector<Mat3>& rotation) {
+  rotation.resize(nb);
+  for (int b = 0; b < nb; ++b) rotation[b] = body_quaternion(q, b).normalized().toRotationMatrix();
+}
+
+BodyFrame cached_frame(const VecX& q, const std::vector<Mat3>& rotation, int b) {
+  if (b == kGround) return {};
+  return {rotation[b], body_position(q, b), false};
+}
+
 // World point r + A s and its 3×6 Jacobian [I, −A[s]×].
 Vec3 point(const BodyFrame& F, const Vec3& s, Jac3* J) {
   const Vec3 As = F.A * s;
@@ -60,8 +72,8 @@ struct BodyMotion {
   Vec3 w = Vec3::Zero();  // world angular velocity A ω'
 };
 
-BodyMotion motion_of(const VecX& q, const VecX& v, int b) {
-  BodyMotion m{frame_of(q, b)};
+BodyMotion motion_of(const BodyFrame& F, const VecX& v, int b) {
+  BodyMotion m{F};
   if (b != kGround) {
     m.rdot = v.segment<3>(6 * b);
     m.w = m.F.A * v.segment<3>(6 * b + 3);
@@ -108,9 +120,9 @@ void evaluate_velocity_rhs(const Model& model, const ConstraintWorkspace& ws, Ve
   for (size_t d = 0; d < model.drivers.size(); ++d) nu(model.drivers[d].row) = ws.drivers[d].rate;
 }
 
-double joint_coordinate(const Model& model, int joint, const VecX& q, double reference, Row6* g_p, Row6* g_s) {
-  const Joint& j = model.joints[joint];
-  const BodyFrame P = frame_of(q, j.body_p), S = frame_of(q, j.body_s);
+namespace {
+
+double joint_coordinate_at(const Joint& j, const BodyFrame& P, const BodyFrame& S, double reference, Row6* g_p, Row6* g_s) {
   const Mat3 C = frame_with_z_axis(j.axis);  // f, g, h in the joint frame
   if (j.type == JointType::Prismatic) {
     Jac3 Jo_p, Jo_s;
@@ -150,9 +162,7 @@ double joint_coordinate(const Model& model, int joint, const VecX& q, double ref
   return theta;
 }
 
-CoordinateRates joint_coordinate_rates(const Model& model, int joint, const VecX& q, const VecX& v, double reference) {
-  const Joint& j = model.joints[joint];
-  const BodyMotion P = motion_of(q, v, j.body_p), S = motion_of(q, v, j.body_s);
+CoordinateRates joint_coordinate_rates_at(const Joint& j, const BodyMotion& P, const BodyMotion& S, double reference) {
   const Mat3 C = frame_with_z_axis(j.axis);
   CoordinateRates out;
   if (j.type == JointType::Prismatic) {
@@ -182,24 +192,43 @@ CoordinateRates joint_coordinate_rates(const Model& model, int joint, const VecX
   return out;
 }
 
+}  // namespace
+
+double joint_coordinate(const Model& model, int joint, const VecX& q, double reference, Row6* g_p, Row6* g_s) {
+  const Joint& j = model.joints[joint];
+  return joint_coordinate_at(j, frame_of(q, j.body_p), frame_of(q, j.body_s), reference, g_p, g_s);
+}
+
+CoordinateRates joint_coordinate_rates(const Model& model, int joint, const VecX& q, const VecX& v, double reference) {
+  const Joint& j = model.joints[joint];
+  return joint_coordinate_rates_at(j, motion_of(frame_of(q, j.body_p), v, j.body_p), motion_of(frame_of(q, j.body_s), v, j.body_s),
+                                   reference);
+}
+
 void evaluate_gamma(const Model& model, const VecX& q, const VecX& v, ConstraintWorkspace& ws, VecX& gamma) {
   gamma.resize(model.ncn());
+  compute_rotations(q, model.nb(), ws.rotation);
+  auto motion = [&](int b) { return motion_of(cached_frame(q, ws.rotation, b), v, b); };
+  auto rates = [&](int joint) {
+    const Joint& j = model.joints[joint];
+    return joint_coordinate_rates_at(j, motion(j.body_p), motion(j.body_s), ws.angle_reference[joint]);
+  };
   for (const ConstraintTerm& t : model.terms) {
     const int r = t.row;
     if (t.kind == PrimitiveKind::Coordinate) {
       const Coupling& c = model.couplings[t.owner];
-      const auto l = joint_coordinate_rates(model, c.leader, q, v, ws.angle_reference[c.leader]);
-      const auto f = joint_coordinate_rates(model, c.follower, q, v, ws.angle_reference[c.follower]);
+      const auto l = rates(c.leader);
+      const auto f = rates(c.follower);
       gamma(r) = -(f.accel_extra - c.ratio * l.accel_extra);
       continue;
     }
     if (t.kind == PrimitiveKind::Driver) {
       const Driver& d = model.drivers[t.owner];
-      const auto c = joint_coordinate_rates(model, d.joint, q, v, ws.angle_reference[d.joint]);
+      const auto c = rates(d.joint);
       gamma(r) = -c.accel_extra + ws.drivers[t.owner].accel;
       continue;
     }
-    const BodyMotion Mi = motion_of(q, v, t.bodies[0]), Mj = motion_of(q, v, t.bodies[1]);
+    const BodyMotion Mi = motion(t.bodies[0]), Mj = motion(t.bodies[1]);
     switch (t.kind) {
       case PrimitiveKind::Point: {
         gamma.segment<3>(r) = -minus(kin_point(Mj, t.s_j), kin_point(Mi, t.s_i)).extra;
@@ -226,13 +255,19 @@ void evaluate_gamma(const Model& model, const VecX& q, const VecX& v, Constraint
 void evaluate_constraints(const Model& model, const VecX& q, ConstraintWorkspace& ws, VecX& phi, RowSparse* jac) {
   phi.resize(model.ncn());
   if (jac) std::fill(jac->valuePtr(), jac->valuePtr() + jac->nonZeros(), 0.0);
+  compute_rotations(q, model.nb(), ws.rotation);
+  auto frame = [&](int b) { return cached_frame(q, ws.rotation, b); };
+  auto coordinate = [&](int joint, double reference, Row6* g_p, Row6* g_s) {
+    const Joint& j = model.joints[joint];
+    return joint_coordinate_at(j, frame(j.body_p), frame(j.body_s), reference, g_p, g_s);
+  };
   for (const ConstraintTerm& t : model.terms) {
     const int r = t.row;
     if (t.kind == PrimitiveKind::Coordinate) {
       const Coupling& c = model.couplings[t.owner];
       Row6 gl_p, gl_s, gf_p, gf_s;
-      const double ql = joint_coordinate(model, c.leader, q, ws.angle_reference[c.leader], &gl_p, &gl_s);
-      const double qf = joint_coordinate(model, c.follower, q, ws.angle_reference[c.follower], &gf_p, &gf_s);
+      const double ql = coordinate(c.leader, ws.angle_reference[c.leader], &gl_p, &gl_s);
+      const double qf = coordinate(c.follower, ws.angle_reference[c.follower], &gf_p, &gf_s);
       if (model.joints[c.leader].type != JointType::Prismatic) ws.angle_reference[c.leader] = ql;
       if (model.joints[c.follower].type != JointType::Prismatic) ws.angle_reference[c.follower] = qf;
       phi(r) = qf - c.ratio * ql - c.offset;
@@ -245,14 +280,14 @@ void evaluate_constraints(const Model& model, const VecX& q, ConstraintWorkspace
     if (t.kind == PrimitiveKind::Driver) {
       const Driver& d = model.drivers[t.owner];
       Row6 g_p, g_s;
-      const double qj = joint_coordinate(model, d.joint, q, ws.angle_reference[d.joint], &g_p, &g_s);
+      const double qj = coordinate(d.joint, ws.angle_reference[d.joint], &g_p, &g_s);
       if (model.joints[d.joint].type != JointType::Prismatic) ws.angle_reference[d.joint] = qj;
       phi(r) = qj - ws.drivers[t.owner].value;
       add(jac, r, t.slots[0], g_p);
       add(jac, r, t.slots[1], g_s);
       continue;
     }
-    const BodyFrame Fi = frame_of(q, t.bodies[0]), Fj = frame_of(q, t.bodies[1]);
+    const BodyFrame Fi = frame(t.bodies[0]), Fj = frame(t.bodies[1]);
     switch (t.kind) {
       case PrimitiveKind::Point: {
         Jac3 Ji, Jj;

@@ -40,6 +40,7 @@ struct DriverMotion {
 struct ConstraintWorkspace {
   std::vector<double> angle_reference;  // per joint; NaN until first evaluated
   std::vector<DriverMotion> drivers;    // per Model::drivers
+  std::vector<Mat3> rotation;           // scratch: the bodies' rotations at the q being evaluated
   explicit ConstraintWorkspace(const Model& model);
 };
 

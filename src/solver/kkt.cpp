@@ -1,6 +1,7 @@
 #include "solver/kkt.hpp"
 
 #include <algorithm>
+#include <array>
 #include <map>
 #include <set>
 #include <limits>
@@ -124,6 +125,15 @@ KktSolver::KktSolver(const Model& model, LinearSolverKind kind)
   const double L = characteristic_length(model);
   w_translation_ = 1.0 / std::max(heaviest, 1e-300);
   w_rotation_ = w_translation_ / (L * L);
+  for (const auto& Minv : Minv_) {
+    std::array<double, 6> exact, release;
+    for (int c = 0; c < 6; ++c) {
+      exact[c] = Minv(c, c);
+      release[c] = std::min(Minv(c, c), c < 3 ? w_translation_ : w_rotation_);
+    }
+    exact_weight_.push_back(exact);
+    release_weight_.push_back(release);
+  }
 
   std::vector<Eigen::Triplet<double>> t;
   if (augmented_) perm_ = kkt_elimination_order(model);
@@ -237,15 +247,13 @@ bool KktSolver::factorize(const RowSparse& J, Regularization regularization) {
   // diagonal of Φ_q M⁻¹ Φ_qᵀ (header).
   const bool release = regularization == Regularization::Release;
   double largest = 0.0;
+  const std::vector<std::array<double, 6>>& weight = release ? release_weight_ : exact_weight_;
   for (int r = 0; r < m_; ++r) {
     double d = 0.0;
     for (int k = model_.row_ptr[r]; k < model_.row_ptr[r + 1]; ++k) {
-      const int b = model_.row_bodies[k];
+      const double* w = weight[model_.row_bodies[k]].data();
       const double* g = jv + J.outerIndexPtr()[r] + 6 * (k - model_.row_ptr[r]);
-      if (release)
-        for (int c = 0; c < 6; ++c) d += g[c] * g[c] * std::min(Minv_[b](c, c), c < 3 ? w_translation_ : w_rotation_);
-      else
-        for (int c = 0; c < 6; ++c) d += g[c] * g[c] * Minv_[b](c, c);
+      for (int c = 0; c < 6; ++c) d += g[c] * g[c] * w[c];
     }
     delta_[r] = d;
     largest = std::max(largest, d);
@@ -325,38 +333,61 @@ int KktSolver::weakest_row(double* ratio) const {
 }
 
 void KktSolver::residual(const VecX& a, const VecX& b, const VecX& x, const VecX& y, VecX& top, VecX& bottom,
-                         VecX& bound_top, VecX& bound_bottom) const {
-  // top = a − (M x + Φ_qᵀ y), bottom = b − Φ_q x, and their rounding bounds γ_k (|a| + |M||x| +
-  // |Φ_q|ᵀ|y|), γ_k (|b| + |Φ_q||x|), k the terms of the longest row or column sum (numerics.hpp).
+                         VecX* bound_top, VecX* bound_bottom) const {
+  // top = a − (M x + Φ_qᵀ y), bottom = b − Φ_q x, and (when asked) their rounding bounds γ_k (|a| +
+  // |M||x| + |Φ_q|ᵀ|y|), γ_k (|b| + |Φ_q||x|), k the terms of the longest row or column sum
+  // (numerics.hpp). M = diag(m I₃, J'): the mass times the velocity part, J' times the rotation part.
+  const bool bounds = bound_top != nullptr;
   top.resize(n_);
-  bound_top.resize(n_);
-  for (int b_ = 0; b_ < model_.nb(); ++b_) {
-    top.segment<6>(6 * b_) = M_[b_] * x.segment<6>(6 * b_);
-    bound_top.segment<6>(6 * b_) = M_[b_].cwiseAbs() * x.segment<6>(6 * b_).cwiseAbs();
-  }
   bottom.resize(m_);
-  bound_bottom.resize(m_);
+  if (bounds) {
+    bound_top->resize(n_);
+    bound_bottom->resize(m_);
+  }
+  for (int b_ = 0; b_ < model_.nb(); ++b_) {
+    const double mass = M_[b_](0, 0);
+    const Mat3 inertia = M_[b_].bottomRightCorner<3, 3>();
+    top.segment<3>(6 * b_) = mass * x.segment<3>(6 * b_);
+    top.segment<3>(6 * b_ + 3) = inertia * x.segment<3>(6 * b_ + 3);
+    if (bounds) {
+      bound_top->segment<3>(6 * b_) = mass * x.segment<3>(6 * b_).cwiseAbs();
+      bound_top->segment<3>(6 * b_ + 3) = inertia.cwiseAbs() * x.segment<3>(6 * b_ + 3).cwiseAbs();
+    }
+  }
   const double* jv = J_->valuePtr();
+  const int* outer = J_->outerIndexPtr();
   for (int r = 0; r < m_; ++r) {
+    if (!active_[r]) {
+      bottom(r) = 0.0;
+      if (bounds) (*bound_bottom)(r) = 0.0;
+      continue;
+    }
     double s = 0.0, sa = 0.0;
-    if (active_[r]) {
-      for (int k = model_.row_ptr[r]; k < model_.row_ptr[r + 1]; ++k) {
-        const int body = model_.row_bodies[k];
-        const double* g = jv + J_->outerIndexPtr()[r] + 6 * (k - model_.row_ptr[r]);
+    const double yr = y(r);
+    for (int k = model_.row_ptr[r]; k < model_.row_ptr[r + 1]; ++k) {
+      const int body = model_.row_bodies[k];
+      const double* g = jv + outer[r] + 6 * (k - model_.row_ptr[r]);
+      const double* xb = x.data() + 6 * body;
+      double* tb = top.data() + 6 * body;
+      for (int c = 0; c < 6; ++c) {
+        s += g[c] * xb[c];
+        tb[c] += g[c] * yr;  // y is zero on switched-off rows
+      }
+      if (bounds) {
+        double* ab = bound_top->data() + 6 * body;
         for (int c = 0; c < 6; ++c) {
-          s += g[c] * x(6 * body + c);
-          sa += std::abs(g[c] * x(6 * body + c));
-          top(6 * body + c) += g[c] * y(r);  // y is zero on switched-off rows
-          bound_top(6 * body + c) += std::abs(g[c] * y(r));
+          sa += std::abs(g[c] * xb[c]);
+          ab[c] += std::abs(g[c] * yr);
         }
       }
     }
-    bottom(r) = active_[r] ? b(r) - s : 0.0;
-    bound_bottom(r) = active_[r] ? row_residual_gamma_[r] * (std::abs(b(r)) + sa) : 0.0;
+    bottom(r) = b(r) - s;
+    if (bounds) (*bound_bottom)(r) = row_residual_gamma_[r] * (std::abs(b(r)) + sa);
   }
   top = a - top;
-  for (int b_ = 0; b_ < model_.nb(); ++b_)
-    bound_top.segment<6>(6 * b_) = body_residual_gamma_[b_] * (bound_top.segment<6>(6 * b_) + a.segment<6>(6 * b_).cwiseAbs());
+  if (bounds)
+    for (int b_ = 0; b_ < model_.nb(); ++b_)
+      bound_top->segment<6>(6 * b_) = body_residual_gamma_[b_] * (bound_top->segment<6>(6 * b_) + a.segment<6>(6 * b_).cwiseAbs());
 }
 
 void KktSolver::solve_regularized(const VecX& a, const VecX& b, VecX& x, VecX& y) {
@@ -404,13 +435,23 @@ void KktSolver::solve(const VecX& a, const VecX& b, VecX& x, VecX& y) {
   // rounding level (nothing left to refine), or when it no longer halves — then the remaining
   // residual lies in released directions (σ ≲ θ), which is recorded (last_solve_released) — or
   // after 10 steps (θ/σ ≤ 1/2 reaches u = 2⁻⁵³ in at most 53; 10 covers σ ≥ 40 θ to rounding).
+  // The rounding level is taken at the first solution and kept: later iterates differ from it by
+  // the regularization's bias, a relative √u, so the level they would give is the same to 1e-8
+  // of itself, and forming it (the absolute values of every product) costs as much as the residual.
   double previous = std::numeric_limits<double>::infinity();
+  double level_top = 0.0, level_bottom = 0.0;
   for (int k = 0; k < 10; ++k) {
-    residual(a, b_masked_, x, y, top_, bottom_, top_abs_, bottom_abs_);
+    if (k == 0) {
+      residual(a, b_masked_, x, y, top_, bottom_, &top_abs_, &bottom_abs_);
+      level_top = top_abs_.maxCoeff();
+      level_bottom = bottom_abs_.maxCoeff();
+    } else {
+      residual(a, b_masked_, x, y, top_, bottom_, nullptr, nullptr);
+    }
     // Normwise per block (forces; constraint rates): a solve is accurate to rounding relative to
     // the largest terms of its block, not to every small component (Higham §7.1).
     const double rt = top_.cwiseAbs().maxCoeff(), rb = bottom_.cwiseAbs().maxCoeff();
-    if (rt <= top_abs_.maxCoeff() && rb <= bottom_abs_.maxCoeff()) return;
+    if (rt <= level_top && rb <= level_bottom) return;
     const double res = std::max(rt, rb);
     if (!(res < 0.5 * previous)) {
       last_released_ = regularization_ == Regularization::Release;

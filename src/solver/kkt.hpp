@@ -56,6 +56,7 @@
 #pragma once
 
 #include <Eigen/SparseCholesky>
+#include <array>
 #include <vector>
 
 #include "model/solver_settings.hpp"
@@ -129,6 +130,8 @@ class KktSolver {
   double rho_ = 0.0;
   double w_translation_ = 1.0, w_rotation_ = 1.0;  // W⁻¹ per coordinate: 1/m_max, 1/(m_max L²)
   std::vector<double> delta_;                      // δ_r per row (ncn)
+  // Per body and coordinate, the metric of δ_r (header): (M⁻¹)_kk (Exact), min((M⁻¹)_kk, W⁻¹_kk) (Release).
+  std::vector<std::array<double, 6>> exact_weight_, release_weight_;
   std::vector<double> row_exact_threshold_;        // γ_n per row: n the row's terms
   std::vector<double> row_residual_gamma_, body_residual_gamma_;  // rounding of residual entries
   Regularization regularization_ = Regularization::Release;
@@ -139,9 +142,10 @@ class KktSolver {
   std::vector<char> active_;
   std::vector<int> k_row_;                         // augmented: row of each Φ_q value
 
-  // out = rhs − K z (unregularized) and bound = γ·(|rhs| + |K||z|), the rounding level of out.
+  // out = rhs − K z (unregularized) and, when bound_top is given, bound = γ·(|rhs| + |K||z|), the
+  // rounding level of out.
   void residual(const VecX& a, const VecX& b, const VecX& x, const VecX& y, VecX& out_top, VecX& out_bottom,
-                VecX& bound_top, VecX& bound_bottom) const;
+                VecX* bound_top, VecX* bound_bottom) const;
   void solve_regularized(const VecX& a, const VecX& b, VecX& x, VecX& y);
 };
 
