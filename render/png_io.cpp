@@ -79,42 +79,59 @@ bool read_rows(png_structp png, png_infop info, const Header* h, std::uint8_t* o
   return true;
 }
 
-// A PNG stream in memory: chunks appended with their length and CRC-32.
+// A PNG stream in memory: chunks appended with their length and CRC-32. Its buffer is not
+// value-initialized: a chunk reserves libdeflate's bound (about the size of the raw image) and
+// only the bytes written are ever touched — zero-filling the bound cost a plot's process 1.5 ms of
+// page faults and memset for the 50 kB it used.
 class PngStream {
  public:
   void signature() {
     static constexpr std::uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-    bytes_.insert(bytes_.end(), kSignature, kSignature + 8);
+    std::memcpy(grow(8), kSignature, 8);
   }
   // Reserves room for a chunk of up to n data bytes and returns where they go; end_chunk(type, m)
   // then closes it with the m bytes actually written.
   std::uint8_t* begin_chunk(std::size_t n) {
-    start_ = bytes_.size();
-    bytes_.resize(start_ + 8 + n + 4);
-    return bytes_.data() + start_ + 8;
+    start_ = size_;
+    grow(8 + n + 4);
+    return data_.get() + start_ + 8;
   }
   void end_chunk(const char type[4], std::size_t m) {
-    std::uint8_t* head = bytes_.data() + start_;
+    std::uint8_t* head = data_.get() + start_;
     put32(head, static_cast<std::uint32_t>(m));
     std::memcpy(head + 4, type, 4);
     put32(head + 8 + m, static_cast<std::uint32_t>(libdeflate_crc32(0, head + 4, 4 + m)));
-    bytes_.resize(start_ + 8 + m + 4);
+    size_ = start_ + 8 + m + 4;
   }
   void chunk(const char type[4], const std::uint8_t* data, std::size_t n) {
     std::uint8_t* at = begin_chunk(n);
     if (n) std::memcpy(at, data, n);
     end_chunk(type, n);
   }
-  const std::vector<std::uint8_t>& bytes() const { return bytes_; }
-  void clear() { bytes_.clear(); }
+  const std::uint8_t* data() const { return data_.get(); }
+  std::size_t size() const { return size_; }
+  void clear() { size_ = 0; }
 
   static void put32(std::uint8_t* p, std::uint32_t v) {
     p[0] = std::uint8_t(v >> 24), p[1] = std::uint8_t(v >> 16), p[2] = std::uint8_t(v >> 8), p[3] = std::uint8_t(v);
   }
 
  private:
-  std::vector<std::uint8_t> bytes_;
-  std::size_t start_ = 0;
+  std::unique_ptr<std::uint8_t[]> data_;
+  std::size_t size_ = 0, capacity_ = 0, start_ = 0;
+  // n more bytes at the end (contents indeterminate); where they start.
+  std::uint8_t* grow(std::size_t n) {
+    if (size_ + n > capacity_) {
+      const std::size_t capacity = std::max(size_ + n, 2 * capacity_);
+      std::unique_ptr<std::uint8_t[]> bigger(new std::uint8_t[capacity]);  // default-initialized: untouched
+      if (size_) std::memcpy(bigger.get(), data_.get(), size_);
+      data_ = std::move(bigger);
+      capacity_ = capacity;
+    }
+    std::uint8_t* at = data_.get() + size_;
+    size_ += n;
+    return at;
+  }
 };
 
 // Per thread (a frame sequence encodes on one thread): the compressors by level, the filtered rows
@@ -136,18 +153,21 @@ struct Encoder {
   }
 };
 
-// The PNG of an image (false: out of memory in libdeflate). Rows unfiltered (filter type 0): on
-// rendered frames the Sub and Up filters compress no better at level 1 and cost more.
-bool encode_png(Encoder& e, const Image& image, int level) {
-  // An opaque image (every alpha 255, as the renderer's frames are) is written as RGB: a quarter
-  // less to compress, and it reads back as the same RGBA.
-  bool opaque = true;
-  for (std::size_t k = 3; k < image.rgba.size() && opaque; k += 4) opaque = image.rgba[k] == 255;
-  const std::size_t w = std::size_t(image.width), h = std::size_t(image.height), channels = opaque ? 3 : 4;
-  const std::size_t row = 1 + channels * w;
-  e.raw.resize(row * h);
+// An opaque image (every alpha 255, as the renderer's frames and the figures are) is written as
+// RGB: a quarter less to compress, and it reads back as the same RGBA.
+bool is_opaque(const Image& image) {
+  for (std::size_t k = 3; k < image.rgba.size(); k += 4)
+    if (image.rgba[k] != 255) return false;
+  return true;
+}
+
+// The PNG's filtered rows (filter type 0, unfiltered: on rendered frames the Sub and Up filters
+// compress no better at level 1 and cost more), each a 0 byte then the row's RGB or RGBA.
+void filtered_rows(const Image& image, bool opaque, std::vector<std::uint8_t>& raw) {
+  const std::size_t w = std::size_t(image.width), h = std::size_t(image.height), row = 1 + (opaque ? 3 : 4) * w;
+  raw.resize(row * h);
   for (std::size_t y = 0; y < h; ++y) {
-    std::uint8_t* out = e.raw.data() + y * row;
+    std::uint8_t* out = raw.data() + y * row;
     const std::uint8_t* in = image.rgba.data() + y * w * 4;
     *out++ = 0;
     if (opaque)
@@ -155,46 +175,107 @@ bool encode_png(Encoder& e, const Image& image, int level) {
     else
       std::memcpy(out, in, w * 4);
   }
+}
+
+// The same rows made in the image's own buffer, which then holds them: no second buffer of the
+// image's size to allocate and fault in (a figure's 3 MB). RGB rows are shorter than the RGBA
+// ones they come from, so they are written forwards: a pixel is read before its own bytes are
+// written over, and its three bytes end before the next pixel starts (row y, pixel x goes to
+// y(1 + 3w) + 1 + 3x from 4(wy + x)). RGBA rows are one byte longer each, so the buffer grows by
+// h bytes and the rows move backwards, from the last.
+void filter_in_place(Image& image, bool opaque) {
+  std::vector<std::uint8_t>& b = image.rgba;
+  const std::size_t w = std::size_t(image.width), h = std::size_t(image.height);
+  if (opaque) {
+    std::uint8_t* out = b.data();
+    const std::uint8_t* in = b.data();
+    for (std::size_t y = 0; y < h; ++y) {
+      for (std::size_t x = 0; x < w; ++x, in += 4) {
+        const std::uint8_t r = in[0], g = in[1], bl = in[2];
+        if (x == 0) *out++ = 0;
+        out[0] = r, out[1] = g, out[2] = bl;
+        out += 3;
+      }
+    }
+    b.resize(h * (1 + 3 * w));
+    return;
+  }
+  b.resize(h * (1 + 4 * w));
+  for (std::size_t y = h; y-- > 0;) {
+    std::memmove(b.data() + y * (1 + 4 * w) + 1, b.data() + y * 4 * w, 4 * w);
+    b[y * (1 + 4 * w)] = 0;
+  }
+}
+
+// The PNG of an image whose filtered rows are `raw` (false: out of memory in libdeflate).
+bool encode_png(Encoder& e, int width, int height, bool opaque, const std::vector<std::uint8_t>& raw, int level) {
   libdeflate_compressor* c = e.compressor(level);
   if (!c) return false;
   PngStream& png = e.png;
   png.clear();
   png.signature();
   std::uint8_t ihdr[13];
-  PngStream::put32(ihdr, static_cast<std::uint32_t>(w));
-  PngStream::put32(ihdr + 4, static_cast<std::uint32_t>(h));
+  PngStream::put32(ihdr, static_cast<std::uint32_t>(width));
+  PngStream::put32(ihdr + 4, static_cast<std::uint32_t>(height));
   ihdr[8] = 8;                  // bit depth
   ihdr[9] = opaque ? 2 : 6;     // colour type: RGB, RGBA
   ihdr[10] = ihdr[11] = ihdr[12] = 0;  // deflate, adaptive filtering (type 0 on every row), no interlace
   png.chunk("IHDR", ihdr, sizeof ihdr);
-  const std::size_t bound = libdeflate_zlib_compress_bound(c, e.raw.size());
+  const std::size_t bound = libdeflate_zlib_compress_bound(c, raw.size());
   std::uint8_t* idat = png.begin_chunk(bound);
-  const std::size_t n = libdeflate_zlib_compress(c, e.raw.data(), e.raw.size(), idat, bound);
+  const std::size_t n = libdeflate_zlib_compress(c, raw.data(), raw.size(), idat, bound);
   if (n == 0) return false;  // cannot happen within the bound
   png.end_chunk("IDAT", n);
   png.chunk("IEND", nullptr, 0);
   return true;
 }
 
-}  // namespace
+RenderError png_error(const std::string& path, const std::string& why) {
+  return RenderError("cannot write PNG '" + path + "': " + why);
+}
 
-void write_png(const std::string& path, const Image& image, int compression) {
-  const auto fail = [&](const std::string& why) { return RenderError("cannot write PNG '" + path + "': " + why); };
+void check_image(const std::string& path, const Image& image, int compression) {
   if (image.width <= 0 || image.height <= 0 || image.rgba.size() != std::size_t(image.width) * image.height * 4)
-    throw fail("the image is empty or its size does not match width x height x 4");
-  if (compression < 0 || compression > 9) throw fail("compression must be 0..9");
-  thread_local Encoder encoder;
-  if (!encode_png(encoder, image, compression)) throw fail("out of memory");
-  const std::vector<std::uint8_t>& bytes = encoder.png.bytes();
+    throw png_error(path, "the image is empty or its size does not match width x height x 4");
+  if (compression < 0 || compression > 9) throw png_error(path, "compression must be 0..9");
+}
+
+void write_stream(const std::string& path, const PngStream& png) {
   File f(std::fopen(path.c_str(), "wb"));
-  if (!f) throw fail(std::strerror(errno));
-  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), f.get()) == bytes.size();
+  if (!f) throw png_error(path, std::strerror(errno));
+  const bool written = std::fwrite(png.data(), 1, png.size(), f.get()) == png.size();
   const int write_errno = errno;
   const bool flushed = written && std::fflush(f.get()) == 0;
   const int flush_errno = errno;
   const bool closed = std::fclose(f.release()) == 0;
-  if (!written) throw fail(std::strerror(write_errno));
-  if (!flushed || !closed) throw fail(std::strerror(flushed ? errno : flush_errno));
+  if (!written) throw png_error(path, std::strerror(write_errno));
+  if (!flushed || !closed) throw png_error(path, std::strerror(flushed ? errno : flush_errno));
+}
+
+Encoder& thread_encoder() {
+  thread_local Encoder encoder;
+  return encoder;
+}
+
+}  // namespace
+
+void write_png(const std::string& path, const Image& image, int compression) {
+  check_image(path, image, compression);
+  Encoder& encoder = thread_encoder();
+  const bool opaque = is_opaque(image);
+  filtered_rows(image, opaque, encoder.raw);
+  if (!encode_png(encoder, image.width, image.height, opaque, encoder.raw, compression)) throw png_error(path, "out of memory");
+  write_stream(path, encoder.png);
+}
+
+void write_png(const std::string& path, Image&& image, int compression) {
+  check_image(path, image, compression);
+  Encoder& encoder = thread_encoder();
+  const bool opaque = is_opaque(image);
+  Image own = std::move(image);
+  filter_in_place(own, opaque);
+  if (!encode_png(encoder, own.width, own.height, opaque, own.rgba, compression)) throw png_error(path, "out of memory");
+  write_stream(path, encoder.png);
 }
 
 Image read_png(const std::string& path) {

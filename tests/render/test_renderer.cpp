@@ -626,6 +626,32 @@ TEST(Png, RoundTripsRandomPixelsExactly) {
   }
 }
 
+// An image handed over (write_png(path, Image&&), as figures are) has its rows filtered in its own
+// buffer; the file must be byte for byte the one written from a copy that is kept. Opaque (RGB
+// rows, shorter, written forwards) and translucent (RGBA rows, longer, moved backwards), on sizes
+// down to one pixel wide and one row high where the in-place copy's source and target meet.
+TEST(Png, AnImageHandedOverIsWrittenAsTheSameFile) {
+  auto bytes = [](const fs::path& f) {
+    std::ifstream in(f, std::ios::binary);
+    return std::vector<char>(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  for (const auto& [w, h] : {std::pair{41, 19}, std::pair{1, 7}, std::pair{9, 1}, std::pair{1, 1}})
+    for (bool opaque : {true, false}) {
+      SCOPED_TRACE(std::to_string(w) + "x" + std::to_string(h) + (opaque ? " opaque" : " translucent"));
+      Image image = random_image(w, h, 11u);
+      if (opaque)
+        for (std::size_t k = 3; k < image.rgba.size(); k += 4) image.rgba[k] = 255;
+      const fs::path kept = temp_file("kept.png"), given = temp_file("given.png");
+      write_png(kept.string(), image, 6);
+      Image copy = image;
+      write_png(given.string(), std::move(copy), 6);
+      EXPECT_EQ(bytes(kept), bytes(given));
+      EXPECT_EQ(read_png(given.string()).rgba, image.rgba);
+      fs::remove(kept);
+      fs::remove(given);
+    }
+}
+
 // An opaque image (every alpha 255, as frames are) is stored as 8-bit RGB — byte 25 of the file is
 // the IHDR colour type, 2 for RGB, 6 for RGBA — and reads back as the same RGBA; one pixel with
 // alpha below 255 keeps the file RGBA.
