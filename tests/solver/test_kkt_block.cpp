@@ -170,7 +170,9 @@ void expect_same_weakest_row(const Model& m, const KktSolver& block, const KktSo
   ASSERT_GE(wb, 0);
   ASSERT_GE(ws, 0);
   EXPECT_NEAR(rb, rs, ratio_tol(ws));
-  if (wb != ws) EXPECT_LE(ratio(wb) - ratio(ws), ratio_tol(wb) + ratio_tol(ws)) << "rows " << wb << " and " << ws;
+  if (wb != ws) {
+    EXPECT_LE(ratio(wb) - ratio(ws), ratio_tol(wb) + ratio_tol(ws)) << "rows " << wb << " and " << ws;
+  }
 }
 
 // BlockLdlt of the KKT matrix in the solver's own blocks and order, against the dense reference.
@@ -301,7 +303,9 @@ TEST(KktBlock, SolvesLikeTheSimplicialPathAndTheDenseReference) {
     EXPECT_LE(err_b, tol);
     EXPECT_LE(err_s, tol);
     for (int r = 0; r < ncn; ++r)
-      if (!active[r]) EXPECT_EQ(yb(r), 0.0) << r;
+      if (!active[r]) {
+        EXPECT_EQ(yb(r), 0.0) << r;
+      }
   }
 }
 
@@ -324,7 +328,8 @@ TEST(KktBlock, RedundantRowsAreReleasedAsBefore) {
     ASSERT_TRUE(block.factorize(J));
     ASSERT_TRUE(simp.factorize(J));
     double ratio_b = 0, ratio_s = 0;
-    const int wb = block.weakest_row(&ratio_b), ws = simp.weakest_row(&ratio_s);
+    const int wb = block.weakest_row(&ratio_b);
+    simp.weakest_row(&ratio_s);
     EXPECT_LT(ratio_b, 1e-6);  // the chain's loops are copies: their weakest rows tie
     expect_same_weakest_row(m, block, simp);
     // A consistent right-hand side (b in the range of Φ_q), as for the accelerations.
