@@ -416,7 +416,10 @@ bool Simulation::project(VecX& q, VecX& v) {
   }
   auto worst = [&](const ProjectionResult& p) { return p.worst_row >= 0 ? model_.row_labels[p.worst_row] : std::string("row"); };
   set_driver_motion(effects_, t, dynamics_->workspace().constraints);
-  const ProjectionResult pp = project_positions(model_, q, dynamics_->kkt(), dynamics_->workspace(), projection_);
+  // The integrator's last stage was evaluated at the step's end (dopri5's FSAL stage): its
+  // factorization serves the first Newton step of Eq. 17 (project_positions).
+  const bool factorized = dynamics_->holds_factorization_at(r.y.head(model_.nq()));
+  const ProjectionResult pp = project_positions(model_, q, dynamics_->kkt(), dynamics_->workspace(), projection_, factorized);
   ++st.position_projections;
   st.position_iterations += pp.iterations;
   st.projections_at_floor += pp.at_floor;

@@ -39,6 +39,10 @@ class Dynamics {
   void derivative(double t, const VecX& y, VecX& ydot);
   // Tells the cache that kkt() holds Φ_q(q) factorized (after a velocity projection at q).
   void factorized_at(const VecX& q) { cached_q_ = q; }
+  // Whether kkt() holds Φ_q(q) factorized for Eq. 23 (Release), as after an evaluation at q.
+  bool holds_factorization_at(const VecX& q) const {
+    return cached_q_.size() == q.size() && cached_q_ == q && kkt_.regularization() == Regularization::Release;
+  }
 
   KktSolver& kkt() { return kkt_; }
   ProjectionWorkspace& workspace() { return ws_; }

@@ -100,7 +100,7 @@ VecX position_difference(const VecX& q, const VecX& q0) {
 }
 
 ProjectionResult project_positions(const Model& model, VecX& q, KktSolver& kkt, ProjectionWorkspace& ws,
-                                   const ProjectionOptions& options) {
+                                   const ProjectionOptions& options, bool factorized) {
   ProjectionResult res;
   const VecX q0 = q;
   VecX lambda = VecX::Zero(model.ncn());
@@ -114,10 +114,15 @@ ProjectionResult project_positions(const Model& model, VecX& q, KktSolver& kkt, 
   for (;;) {
     evaluate_constraints(model, q, ws.constraints, ws.phi, &ws.J);
     if (stop(ws.phi, kkt.active_rows(), options, recent, res, floor)) return res;
-    kkt.factorize(ws.J, Regularization::Exact);
+    const bool reuse = factorized && res.iterations == 0;
+    if (!reuse) kkt.factorize(ws.J, Regularization::Exact);
     multiply_M(model, position_difference(q, q0), top);
     if (options.method == ProjectionMethod::Lp) top.noalias() += ws.J.transpose() * lambda;  // Eq. 17-a
     kkt.solve(-top, -ws.phi, dx, y);
+    if (reuse && kkt.last_solve_released()) {
+      kkt.factorize(ws.J, Regularization::Exact);
+      kkt.solve(-top, -ws.phi, dx, y);
+    }
     if (options.method == ProjectionMethod::Lp) lambda += y;  // y is δλ
     apply_increment(q, dx);
     ++res.iterations;

@@ -397,6 +397,52 @@ TEST(Projection, PositionIterationConvergesQuadraticallyForMlpAndLp) {
   EXPECT_NEAR(lp, 2.0, 0.1);
 }
 
+// project_positions(…, factorized = true), as the simulator calls it after a step whose last stage
+// was evaluated at its end: the first Newton step solves with that stage's Release factorization
+// instead of factorizing Φ_q again. From an assembled four-bar pose perturbed by 1e-7 (a step's
+// drift), for Eq. 17 and 17-a, it must give the pose a fresh projection gives, with one
+// factorization fewer. Both are the same Newton step solved to rounding against Φ_q at the same
+// iterate (the refinement runs against it), so they agree to the solve's rounding on a 1e-7
+// correction, κ·u·1e-7 ≈ 1e-20 for this well-conditioned pose: 1e-15 allows 10⁵ of that and is still
+// 10⁻⁸ of the correction. With the redundant rows left on, every Release solve is released
+// (those rows cannot be met by it): then it must factorize Exact and give the fresh result exactly.
+TEST(Projection, TheStepsLastFactorizationServesTheFirstNewtonStep) {
+  const Model m = load(test::models("examples/four_bar.urdf"));
+  for (bool redundant_on : {false, true})
+    for (ProjectionMethod method : {ProjectionMethod::Mlp, ProjectionMethod::Lp}) {
+      SCOPED_TRACE(std::string(redundant_on ? "redundant rows on, " : "") + (method == ProjectionMethod::Mlp ? "mlp" : "lp"));
+      VecX q0 = forward_kinematics(m, {{"crank_pivot", 0.7}});
+      assemble_positions(m, q0);
+      std::vector<char> active(m.ncn(), 1);
+      if (!redundant_on)
+        for (int r : generic_rank(m, q0).redundant_rows) active[r] = 0;
+      Perturbation(7).apply(q0, m.nb(), 1e-7, 1e-7);
+      ProjectionOptions o;
+      o.method = method;
+      o.tolerance = 1e-10;
+      VecX q_fresh = q0, q_reused = q0;
+      KktSolver fresh(m, LinearSolverKind::Augmented), reused(m, LinearSolverKind::Augmented);
+      fresh.set_active_rows(active);
+      reused.set_active_rows(active);
+      ProjectionWorkspace ws_fresh(m), ws_reused(m);
+      const ProjectionResult a = project_positions(m, q_fresh, fresh, ws_fresh, o);
+      evaluate_constraints(m, q_reused, ws_reused.constraints, ws_reused.phi, &ws_reused.J);
+      ASSERT_TRUE(reused.factorize(ws_reused.J, Regularization::Release));  // the stage's factorization
+      const long before = reused.factorizations();
+      const ProjectionResult b = project_positions(m, q_reused, reused, ws_reused, o, true);
+      ASSERT_TRUE(a.converged);
+      ASSERT_TRUE(b.converged);
+      EXPECT_EQ(a.iterations, b.iterations);
+      if (redundant_on) {
+        EXPECT_EQ(reused.factorizations() - before, fresh.factorizations());
+        EXPECT_EQ(q_reused, q_fresh);
+      } else {
+        EXPECT_EQ(reused.factorizations() - before, fresh.factorizations() - 1);
+        EXPECT_LE((q_reused - q_fresh).cwiseAbs().maxCoeff(), 1e-15);
+      }
+    }
+}
+
 TEST(Simulation, ProjectionHoldsAfterEveryStepAndEnergyStaysBounded) {
   // The four-bar under gravity over 100 s at integrator tolerance 1e-6. mlp and lp keep π ≤ the
   // projection tolerance after every step, and the energy error is the integrator's own: measured
