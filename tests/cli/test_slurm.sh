@@ -7,7 +7,8 @@
 set -euo pipefail
 exe=$1 models=$2 tools=$3
 work=$(mktemp -d /tmp/loopsim_slurm.XXXXXX)
-trap '"$tools/slurm-local" stop "$work/slurm" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
+# The test's own status is kept: cleaning up after it (a daemon still closing its files) cannot fail it.
+trap 'status=$?; "$tools/slurm-local" stop "$work/slurm" >/dev/null 2>&1 || true; rm -rf "$work" 2>/dev/null || { sleep 1; rm -rf "$work"; } || true; exit $status' EXIT
 set +e
 env_line=$("$tools/slurm-local" start "$work/slurm" 2>"$work/why")
 rc=$?
