@@ -5,7 +5,6 @@
 #include <cmath>
 #include <filesystem>
 #include <system_error>
-#include <unordered_map>
 
 #include <assimp/Importer.hpp>
 #include <assimp/config.h>
@@ -53,43 +52,59 @@ bool closed_outward(const std::vector<float>& v, const std::vector<std::uint32_t
     while (parent[k] != k) k = parent[k] = parent[parent[k]];
     return k;
   };
-  std::vector<std::uint64_t> edges;
-  edges.reserve(weld.size());
+  // The directed edges grouped by their first vertex (a counting sort: linear in the edges).
+  std::vector<std::uint32_t> start(nv + 1, 0), to(weld.size());
+  std::size_t edges = 0;
   for (std::size_t t = 0; t < weld.size(); t += 3) {
     const std::uint32_t a = weld[t], b = weld[t + 1], c = weld[t + 2];
     if (a == b || b == c || c == a) continue;  // degenerate: no area, no edges
     parent[root(b)] = root(a);
     parent[root(c)] = root(a);
-    for (const auto& [x, y] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}})
-      edges.push_back(std::uint64_t(x) << 32 | y);
+    ++start[a + 1], ++start[b + 1], ++start[c + 1];
+    edges += 3;
   }
-  if (edges.empty()) return false;
-  std::sort(edges.begin(), edges.end());
-  if (std::adjacent_find(edges.begin(), edges.end()) != edges.end()) return false;  // an edge used twice one way
-  for (std::uint64_t e : edges)
-    if (!std::binary_search(edges.begin(), edges.end(), (e << 32) | (e >> 32))) return false;  // a border edge
-  // Per component: six times the enclosed volume (tetrahedra from the component's first vertex, so
-  // that a mesh far from its origin loses no digits), its extent and its triangle count.
+  if (edges == 0) return false;
+  for (std::size_t k = 0; k < nv; ++k) start[k + 1] += start[k];
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t t = 0; t < weld.size(); t += 3) {
+    const std::uint32_t a = weld[t], b = weld[t + 1], c = weld[t + 2];
+    if (a == b || b == c || c == a) continue;
+    to[fill[a]++] = b, to[fill[b]++] = c, to[fill[c]++] = a;
+  }
+  // Each directed edge once (a vertex's edges, a handful, sorted in place), and its reverse too
+  // (else a border or an inconsistently wound edge).
+  for (std::size_t k = 0; k < nv; ++k) {
+    std::sort(to.begin() + start[k], to.begin() + start[k + 1]);
+    if (std::adjacent_find(to.begin() + start[k], to.begin() + start[k + 1]) != to.begin() + start[k + 1]) return false;
+  }
+  for (std::uint32_t k = 0; k < nv; ++k)
+    for (std::uint32_t e = start[k]; e < start[k + 1]; ++e) {
+      const std::uint32_t b = to[e];
+      if (!std::binary_search(to.begin() + start[b], to.begin() + start[b + 1], k)) return false;
+    }
+  // Per component (indexed by its root): six times the enclosed volume (tetrahedra from the
+  // component's first vertex, so that a mesh far from its origin loses no digits), its extent and
+  // its triangle count.
   struct Component {
     Eigen::Vector3d origin, lo, hi;
     double volume = 0.0;
     long triangles = 0;
   };
-  std::unordered_map<std::uint32_t, Component> components;
+  std::vector<Component> components(nv);
   for (std::size_t t = 0; t < weld.size(); t += 3) {
     const std::uint32_t a = weld[t], b = weld[t + 1], c = weld[t + 2];
     if (a == b || b == c || c == a) continue;
     const Eigen::Vector3d A = p(a), B = p(b), C = p(c);
-    auto [it, fresh] = components.try_emplace(root(a));
-    Component& k = it->second;
-    if (fresh) k.origin = A, k.lo = k.hi = A;
+    Component& k = components[root(a)];
+    if (k.triangles == 0) k.origin = A, k.lo = k.hi = A;
     k.volume += (A - k.origin).dot((B - k.origin).cross(C - k.origin));
     k.lo = k.lo.cwiseMin(A.cwiseMin(B).cwiseMin(C)), k.hi = k.hi.cwiseMax(A.cwiseMax(B).cwiseMax(C));
     ++k.triangles;
   }
   // Positive, and not a flat shell (both sides of a sheet pair up too): above the rounding of the
   // sum, whose terms are products of three coordinates of the component's size.
-  for (const auto& [r, k] : components) {
+  for (const Component& k : components) {
+    if (k.triangles == 0) continue;
     const double size = (k.hi - k.lo).norm();
     if (!(k.volume > 1e-12 * size * size * size * double(k.triangles))) return false;
   }
