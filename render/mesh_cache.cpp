@@ -119,8 +119,14 @@ MeshData load_mesh_file(const std::string& path_in) {
   Assimp::Importer importer;
   importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 60.0f);
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
-  unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
-                   aiProcess_GenSmoothNormals | aiProcess_SortByPType;
+  // The node tree's transforms are applied below, not by aiProcess_PreTransformVertices: in assimp
+  // 5.2.4 that step crashes (segmentation fault, abort) on real files, e.g. four of Debian's
+  // assimp-testmodels (RAW/WithColor.raw, RAW/WithTexture.raw, OpenGEX/camera.ogex,
+  // OpenGEX/collada.ogex), which every other step here reads. Nor aiProcess_SortByPType: the loop
+  // below takes the triangles of every mesh and leaves points and lines, and without
+  // PreTransformVertices that step rejects a file holding an empty mesh ("Mesh with invalid
+  // primitive type": STL/triangle_with_empty_solid.stl).
+  unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals;
   if (lower_extension(path) == ".stl") {
     // STL stores one (often zero or sloppy) normal per facet: drop it and generate smooth ones.
     importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS);
@@ -132,26 +138,43 @@ MeshData load_mesh_file(const std::string& path_in) {
 
   MeshData mesh;
   mesh.path = path;
-  std::size_t nv = 0, nf = 0;
-  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
-    nv += scene->mMeshes[m]->mNumVertices;
-    nf += scene->mMeshes[m]->mNumFaces;
-  }
-  mesh.vertices.reserve(6 * nv);
-  mesh.indices.reserve(3 * nf);
-  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
-    const aiMesh* am = scene->mMeshes[m];
-    if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;  // points and lines
-    const auto base = static_cast<std::uint32_t>(mesh.vertex_count());
-    for (unsigned v = 0; v < am->mNumVertices; ++v) {
-      const aiVector3D& p = am->mVertices[v];
-      const aiVector3D n = am->mNormals ? am->mNormals[v] : aiVector3D(0, 0, 0);
-      mesh.vertices.insert(mesh.vertices.end(), {p.x, p.y, p.z, n.x, n.y, n.z});
-    }
-    for (unsigned f = 0; f < am->mNumFaces; ++f) {
-      const aiFace& face = am->mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      for (int k = 0; k < 3; ++k) mesh.indices.push_back(base + face.mIndices[k]);
+  // Every mesh as often as nodes place it, in the file's frame: points by the nodes' accumulated
+  // transform, normals by its inverse transpose, and the winding reversed where the transform
+  // mirrors (so that an outward-wound solid stays outward). The tree walked with a stack: a file's
+  // nesting depth does not reach the call stack.
+  std::vector<std::pair<const aiNode*, aiMatrix4x4>> todo{{scene->mRootNode, scene->mRootNode->mTransformation}};
+  while (!todo.empty()) {
+    const auto [node, X] = todo.back();
+    todo.pop_back();
+    for (unsigned c = 0; c < node->mNumChildren; ++c)
+      if (node->mChildren[c]) todo.emplace_back(node->mChildren[c], X * node->mChildren[c]->mTransformation);
+    aiMatrix3x3 N(X);
+    const bool mirrored = N.Determinant() < 0;
+    N.Inverse().Transpose();
+    for (unsigned i = 0; i < node->mNumMeshes; ++i) {
+      if (node->mMeshes[i] >= scene->mNumMeshes) throw RenderError("cannot load mesh '" + path + "': a node names a mesh it does not have");
+      const aiMesh* am = scene->mMeshes[node->mMeshes[i]];
+      if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;  // points and lines
+      const auto base = static_cast<std::uint32_t>(mesh.vertex_count());
+      for (unsigned v = 0; v < am->mNumVertices; ++v) {
+        const aiVector3D p = X * am->mVertices[v];
+        if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+          throw RenderError("cannot load mesh '" + path + "': vertex " + std::to_string(v) + " of mesh " +
+                            std::to_string(node->mMeshes[i]) + " is not finite");
+        aiVector3D n = am->mNormals ? N * am->mNormals[v] : aiVector3D(0, 0, 0);
+        if (n.SquareLength() > 0) n.Normalize();  // a scaling transform changes their length
+        mesh.vertices.insert(mesh.vertices.end(), {p.x, p.y, p.z, n.x, n.y, n.z});
+      }
+      for (unsigned f = 0; f < am->mNumFaces; ++f) {
+        const aiFace& face = am->mFaces[f];
+        if (face.mNumIndices != 3) continue;
+        for (int k = 0; k < 3; ++k)
+          if (face.mIndices[k] >= am->mNumVertices)
+            throw RenderError("cannot load mesh '" + path + "': a face names vertex " + std::to_string(face.mIndices[k]) +
+                              " of " + std::to_string(am->mNumVertices));
+        mesh.indices.insert(mesh.indices.end(), {base + face.mIndices[0], base + face.mIndices[mirrored ? 2 : 1],
+                                                 base + face.mIndices[mirrored ? 1 : 2]});
+      }
     }
   }
   if (mesh.indices.empty()) throw RenderError("mesh '" + path + "' has no triangles");

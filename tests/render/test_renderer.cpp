@@ -359,6 +359,48 @@ TEST(Meshes, StlObjAndDaeLoadWithTheirGeometry) {
   EXPECT_EQ(cache.size(), 3u);
 }
 
+// The node tree's transforms are applied by the loader (not by assimp's PreTransformVertices,
+// which crashes on some real files): tetra.dae's tetrahedron placed twice in one file, once by a
+// node translated 3 file units along x, once by its child that mirrors x and moves −4 (in A's
+// frame). In metres (<unit> 0.5): x from 1.5 to 2.5 and from −1.5 to −0.5, y and z from 0 to 1,
+// the two apart. The mirrored copy's winding is
+// reversed with it, so both stay outward and the mesh is closed; its normals stay unit vectors
+// pointing out of their solid.
+TEST(Meshes, NodeTransformsPlaceEveryInstanceAndMirroringKeepsTheWindingOutward) {
+  std::ifstream in(render_data("tetra.dae"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string node = "<node id=\"tetra\" name=\"tetra\">\n        <instance_geometry url=\"#tetra-mesh\"/>\n      </node>";
+  const std::size_t at = text.find(node);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, node.size(),
+               "<node id=\"a\" name=\"a\"><matrix>1 0 0 3 0 1 0 0 0 0 1 0 0 0 0 1</matrix>"
+               "<instance_geometry url=\"#tetra-mesh\"/>"
+               "<node id=\"b\" name=\"b\"><matrix>-1 0 0 -4 0 1 0 0 0 0 1 0 0 0 0 1</matrix>"
+               "<instance_geometry url=\"#tetra-mesh\"/></node></node>");
+  const auto path = std::filesystem::temp_directory_path() / ("loopsim-two-tetra-" + std::to_string(::getpid()) + ".dae");
+  std::ofstream(path) << text;
+  MeshCache cache;
+  const auto m = cache.get(path.string());
+  std::filesystem::remove(path);
+  EXPECT_EQ(m->triangle_count(), 8u);
+  EXPECT_TRUE(m->min.isApprox(Vec3(-1.5, 0, 0), 1e-6) && m->max.isApprox(Vec3(2.5, 1, 1), 1e-6))
+      << m->min.transpose() << " / " << m->max.transpose();
+  EXPECT_TRUE(m->closed);
+  for (std::size_t t = 0; t < m->indices.size(); t += 3) {
+    const float* v = &m->vertices[6 * m->indices[t]];
+    const Eigen::Vector3f a(v[0], v[1], v[2]);
+    const Eigen::Vector3f b(&m->vertices[6 * m->indices[t + 1]]), c(&m->vertices[6 * m->indices[t + 2]]);
+    const Eigen::Vector3f centre = (a + b + c).x() > 0.0f ? Eigen::Vector3f(1.75f, 0.25f, 0.25f)
+                                                            : Eigen::Vector3f(-0.75f, 0.25f, 0.25f);
+    const Eigen::Vector3f face = (b - a).cross(c - a);
+    EXPECT_GT(face.dot((a + b + c) / 3.0f - centre), 0.0f) << "triangle " << t / 3 << " wound inwards";
+    for (int k = 0; k < 3; ++k) {
+      const float* n = &m->vertices[6 * m->indices[t + k] + 3];
+      EXPECT_NEAR(Eigen::Vector3f(n[0], n[1], n[2]).norm(), 1.0f, 1e-4f);
+    }
+  }
+}
+
 // A UV sphere of 2·n² triangles (radius 0.5 m) as an OBJ file in a temporary folder (one per n:
 // the renderers share one mesh cache by path).
 std::string fine_sphere_obj(int n) {
