@@ -205,4 +205,14 @@ class Model {
   std::unordered_map<std::string, int> link_index_, joint_index_, tree_joint_index_, body_index_;
 };
 
+// out = M x for the velocity coordinates (6·nb): M = diag(m_b I₃, J'_b) per body, the mass matrix
+// of Eqs. 17, 21 and 23.
+inline void multiply_mass(const Model& model, const VecX& x, VecX& out) {
+  out.resize(x.size());
+  for (int b = 0; b < model.nb(); ++b) {
+    out.segment<3>(6 * b) = model.bodies[b].mass * x.segment<3>(6 * b);
+    out.segment<3>(6 * b + 3) = model.bodies[b].inertia * x.segment<3>(6 * b + 3);
+  }
+}
+
 }  // namespace loopsim

@@ -336,24 +336,20 @@ void KktSolver::residual(const VecX& a, const VecX& b, const VecX& x, const VecX
                          VecX* bound_top, VecX* bound_bottom) const {
   // top = a − (M x + Φ_qᵀ y), bottom = b − Φ_q x, and (when asked) their rounding bounds γ_k (|a| +
   // |M||x| + |Φ_q|ᵀ|y|), γ_k (|b| + |Φ_q||x|), k the terms of the longest row or column sum
-  // (numerics.hpp). M = diag(m I₃, J'): the mass times the velocity part, J' times the rotation part.
+  // (numerics.hpp).
   const bool bounds = bound_top != nullptr;
-  top.resize(n_);
   bottom.resize(m_);
   if (bounds) {
     bound_top->resize(n_);
     bound_bottom->resize(m_);
   }
-  for (int b_ = 0; b_ < model_.nb(); ++b_) {
-    const double mass = M_[b_](0, 0);
-    const Mat3 inertia = M_[b_].bottomRightCorner<3, 3>();
-    top.segment<3>(6 * b_) = mass * x.segment<3>(6 * b_);
-    top.segment<3>(6 * b_ + 3) = inertia * x.segment<3>(6 * b_ + 3);
-    if (bounds) {
-      bound_top->segment<3>(6 * b_) = mass * x.segment<3>(6 * b_).cwiseAbs();
-      bound_top->segment<3>(6 * b_ + 3) = inertia.cwiseAbs() * x.segment<3>(6 * b_ + 3).cwiseAbs();
+  multiply_mass(model_, x, top);
+  if (bounds)
+    for (int b_ = 0; b_ < model_.nb(); ++b_) {
+      const Body& body = model_.bodies[b_];
+      bound_top->segment<3>(6 * b_) = body.mass * x.segment<3>(6 * b_).cwiseAbs();
+      bound_top->segment<3>(6 * b_ + 3) = body.inertia.cwiseAbs() * x.segment<3>(6 * b_ + 3).cwiseAbs();
     }
-  }
   const double* jv = J_->valuePtr();
   const int* outer = J_->outerIndexPtr();
   for (int r = 0; r < m_; ++r) {
@@ -435,9 +431,11 @@ void KktSolver::solve(const VecX& a, const VecX& b, VecX& x, VecX& y) {
   // rounding level (nothing left to refine), or when it no longer halves — then the remaining
   // residual lies in released directions (σ ≲ θ), which is recorded (last_solve_released) — or
   // after 10 steps (θ/σ ≤ 1/2 reaches u = 2⁻⁵³ in at most 53; 10 covers σ ≥ 40 θ to rounding).
-  // The rounding level is taken at the first solution and kept: later iterates differ from it by
-  // the regularization's bias, a relative √u, so the level they would give is the same to 1e-8
-  // of itself, and forming it (the absolute values of every product) costs as much as the residual.
+  // The rounding level is taken at the first solution and kept (forming it, the absolute values of
+  // every product, costs as much as the residual): in the directions the regularization does not
+  // release, later iterates differ from the first by its bias, a relative √u, so the level they
+  // would give is the same to 1e-8 of itself. In released directions y may still move; there the
+  // halving test below, not this level, ends the refinement.
   double previous = std::numeric_limits<double>::infinity();
   double level_top = 0.0, level_bottom = 0.0;
   for (int k = 0; k < 10; ++k) {

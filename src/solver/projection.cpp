@@ -72,14 +72,6 @@ bool stop(VecX& r, const std::vector<char>& active, const ProjectionOptions& opt
   return res.iterations >= options.max_iterations;
 }
 
-void multiply_M(const Model& model, const VecX& x, VecX& out) {
-  out.resize(x.size());
-  for (int b = 0; b < model.nb(); ++b) {
-    out.segment<3>(6 * b) = model.bodies[b].mass * x.segment<3>(6 * b);
-    out.segment<3>(6 * b + 3) = model.bodies[b].inertia * x.segment<3>(6 * b + 3);
-  }
-}
-
 }  // namespace
 
 ProjectionWorkspace::ProjectionWorkspace(const Model& model)
@@ -116,7 +108,7 @@ ProjectionResult project_positions(const Model& model, VecX& q, KktSolver& kkt, 
     if (stop(ws.phi, kkt.active_rows(), options, recent, res, floor)) return res;
     const bool reuse = factorized && res.iterations == 0;
     if (!reuse) kkt.factorize(ws.J, Regularization::Exact);
-    multiply_M(model, position_difference(q, q0), top);
+    multiply_mass(model, position_difference(q, q0), top);
     if (options.method == ProjectionMethod::Lp) top.noalias() += ws.J.transpose() * lambda;  // Eq. 17-a
     kkt.solve(-top, -ws.phi, dx, y);
     if (reuse && kkt.last_solve_released()) {
@@ -148,7 +140,7 @@ ProjectionResult project_velocities(const Model& model, const VecX& q, VecX& v, 
       res.released = res.stagnated;
       return res;
     }
-    multiply_M(model, v - v0, top);
+    multiply_mass(model, v - v0, top);
     if (options.method == ProjectionMethod::Lp) top.noalias() += ws.J.transpose() * lambda;  // Eq. 21-a
     kkt.solve(-top, -phidot, dv, y);
     if (options.method == ProjectionMethod::Lp) lambda += y;
