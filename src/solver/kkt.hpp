@@ -82,6 +82,8 @@ class KktSolver {
   // the factorization breaks down (not expected with the regularization; reported, not hidden).
   bool factorize(const RowSparse& J, Regularization regularization = Regularization::Release);
   Regularization regularization() const { return regularization_; }
+  // The Φ_q the last factorize() was given (solve() refines against its current values), or null.
+  const RowSparse* factored_jacobian() const { return J_; }
   // Rows switched off (0) or on (1), ncn entries; all on by default. Call before factorize().
   void set_active_rows(const std::vector<char>& active);
   const std::vector<char>& active_rows() const { return active_; }

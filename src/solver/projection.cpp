@@ -106,7 +106,8 @@ ProjectionResult project_positions(const Model& model, VecX& q, KktSolver& kkt, 
   for (;;) {
     evaluate_constraints(model, q, ws.constraints, ws.phi, &ws.J);
     if (stop(ws.phi, kkt.active_rows(), options, recent, res, floor)) return res;
-    const bool reuse = factorized && res.iterations == 0;
+    // Only a factorization of ws.J itself: solve() refines against the matrix it was factored from.
+    const bool reuse = factorized && res.iterations == 0 && kkt.factored_jacobian() == &ws.J;
     if (!reuse) kkt.factorize(ws.J, Regularization::Exact);
     multiply_mass(model, position_difference(q, q0), top);
     if (options.method == ProjectionMethod::Lp) top.noalias() += ws.J.transpose() * lambda;  // Eq. 17-a

@@ -85,8 +85,9 @@ VecX position_difference(const VecX& q, const VecX& q0);
 // Projects q (from the integrator, x⁰) onto Φ(q, t) = 0 (t: the drivers' motion in ws.constraints);
 // each iteration evaluates and factorizes Φ_q at the current iterate (full Newton: quadratic
 // convergence), with every row enforced (Regularization::Exact).
-// factorized: kkt already holds Φ_q factorized (Release) at a pose within rounding of q — the
-// integrator's last stage, before its quaternions were normalized. The first iteration then
+// factorized: kkt already holds ws.J factorized (Release) at a pose within rounding of q — the
+// integrator's last stage, before its quaternions were normalized (a factorization of another
+// matrix object is not reused: the refinement must run against ws.J). The first iteration then
 // solves with it: the Newton step is the same to rounding (the refinement runs against Φ_q at q,
 // and Release differs from Exact only in directions a Release solve reports as released), and one
 // factorization per step is saved. A released solve, or a second iteration, factorizes Exact.

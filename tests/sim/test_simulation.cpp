@@ -406,6 +406,7 @@ TEST(Projection, PositionIterationConvergesQuadraticallyForMlpAndLp) {
 // correction, κ·u·1e-7 ≈ 1e-20 for this well-conditioned pose: 1e-15 allows 10⁵ of that and is still
 // 10⁻⁸ of the correction. With the redundant rows left on, every Release solve is released
 // (those rows cannot be met by it): then it must factorize Exact and give the fresh result exactly.
+// A factorization of another matrix object (a copy of Φ_q) is not reused: the same as fresh.
 TEST(Projection, TheStepsLastFactorizationServesTheFirstNewtonStep) {
   const Model m = load(test::models("examples/four_bar.urdf"));
   for (bool redundant_on : {false, true})
@@ -440,6 +441,17 @@ TEST(Projection, TheStepsLastFactorizationServesTheFirstNewtonStep) {
         EXPECT_EQ(reused.factorizations() - before, fresh.factorizations() - 1);
         EXPECT_LE((q_reused - q_fresh).cwiseAbs().maxCoeff(), 1e-15);
       }
+      VecX q_other = q0;
+      KktSolver other(m, LinearSolverKind::Augmented);
+      other.set_active_rows(active);
+      ProjectionWorkspace ws_other(m);
+      evaluate_constraints(m, q_other, ws_other.constraints, ws_other.phi, &ws_other.J);
+      const RowSparse copy = ws_other.J;
+      ASSERT_TRUE(other.factorize(copy, Regularization::Release));
+      const long before_other = other.factorizations();
+      project_positions(m, q_other, other, ws_other, o, true);
+      EXPECT_EQ(other.factorizations() - before_other, fresh.factorizations());
+      EXPECT_EQ(q_other, q_fresh);
     }
 }
 
