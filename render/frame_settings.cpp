@@ -73,6 +73,13 @@ Camera camera_at(const FrameSettings& s, double t, const Vec3& followed) {
   return c;
 }
 
+void place_camera(FrameSettings& s, const std::vector<DrawItem>& items) {
+  if (s.mode != FrameSettings::CameraMode::Fixed || s.camera_placed || items.empty()) return;
+  const auto [lo, hi] = bounding_box(items);
+  s.camera = frame_box(s.camera, lo, hi, static_cast<double>(s.options.width) / s.options.height);
+  s.camera_placed = true;
+}
+
 Image draw_frame(Renderer& renderer, const Model& model, FrameSettings& s, const std::vector<Transform>& X_WL, double t,
                  double channel) {
   Vec3 followed = Vec3::Zero();
@@ -82,12 +89,7 @@ Image draw_frame(Renderer& renderer, const Model& model, FrameSettings& s, const
     followed = X_WL[l].p;
   }
   const std::vector<DrawItem> items = build_scene(model, X_WL);
-  if (s.mode == FrameSettings::CameraMode::Fixed && !s.camera_placed && !items.empty()) {
-    // No camera given: frame the model as it is in the first frame, and keep that camera.
-    const auto [lo, hi] = bounding_box(items);
-    s.camera = frame_box(s.camera, lo, hi, static_cast<double>(s.options.width) / s.options.height);
-    s.camera_placed = true;
-  }
+  place_camera(s, items);
   renderer.draw(items, camera_at(s, t, followed));
   Image image = renderer.read();
   char text[96];

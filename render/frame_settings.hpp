@@ -8,6 +8,7 @@
 
 #include "common/error.hpp"
 #include "model/scene.hpp"
+#include "render/draw_list.hpp"
 #include "render/renderer.hpp"
 
 namespace loopsim::render {
@@ -39,11 +40,14 @@ Camera frame_box(const Camera& base, const Vec3& lo, const Vec3& hi, double aspe
 // The camera at simulated time t, given the followed link's world position (follow mode).
 Camera camera_at(const FrameSettings& s, double t, const Vec3& followed = Vec3::Zero());
 
+// A fixed camera not placed by the scene frames the bounding box of `items` (the first frame's)
+// and keeps that: s.camera_placed is set. Nothing to frame, or a camera already placed, leaves s
+// as it is.
+void place_camera(FrameSettings& s, const std::vector<DrawItem>& items);
+
 // One frame of the model at link poses X_WL (Model::links order) and simulated time t, drawn by
-// `renderer` with the settings' camera: a fixed camera not placed by the scene frames the model's
-// bounding box the first time and keeps that (s.camera_placed is set); the time overlay and, when
-// `channel` is finite, the overlay channel's value. Throws InputError for a follow link the model
-// lacks.
+// `renderer` with the settings' camera (place_camera first); the time overlay and, when `channel`
+// is finite, the overlay channel's value. Throws InputError for a follow link the model lacks.
 Image draw_frame(Renderer& renderer, const Model& model, FrameSettings& s, const std::vector<Transform>& X_WL, double t,
                  double channel = std::numeric_limits<double>::quiet_NaN());
 

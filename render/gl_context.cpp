@@ -1,6 +1,10 @@
 #include "render/gl_context.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cstdlib>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <type_traits>
 
@@ -23,9 +27,9 @@ namespace loopsim::render {
 
 const char* const kOsMesaLibrary = "libOSMesa.so.8";  // Debian 12's libosmesa6 (Mesa 22)
 
-// The OSMesa entry points, from libOSMesa opened once per process (and never closed: Mesa keeps
-// per-process state). Opening it costs ~20 ms of CPU (its LLVM's relocations), paid only by a
-// process that makes a context.
+// The OSMesa entry points of one copy of libOSMesa (gl_context.hpp: instances), opened at its
+// first context and never closed (Mesa keeps per-process state). Opening a copy costs ~20 ms of
+// CPU (its LLVM's relocations), paid only by a process that makes a context there.
 struct OsMesa {
   std::string error;  // why it could not be loaded; empty when it was
   decltype(&::OSMesaCreateContextAttribs) CreateContextAttribs = nullptr;
@@ -34,12 +38,13 @@ struct OsMesa {
   decltype(&::OSMesaGetCurrentContext) GetCurrentContext = nullptr;
   decltype(&::OSMesaGetProcAddress) GetProcAddress = nullptr;
 
-  OsMesa() {
-    void* lib = dlopen(kOsMesaLibrary, RTLD_NOW | RTLD_LOCAL);
+  explicit OsMesa(bool own_namespace) {
+    void* lib = own_namespace ? dlmopen(LM_ID_NEWLM, kOsMesaLibrary, RTLD_NOW | RTLD_LOCAL)
+                              : dlopen(kOsMesaLibrary, RTLD_NOW | RTLD_LOCAL);
     if (!lib) {
       const char* why = dlerror();
-      error = std::string("cannot load ") + kOsMesaLibrary + " (" + (why ? why : "unknown error") +
-              "; it is in the Debian package libosmesa6)";
+      error = std::string("cannot load ") + kOsMesaLibrary + (own_namespace ? " in a namespace of its own" : "") + " (" +
+              (why ? why : "unknown error") + "; it is in the Debian package libosmesa6)";
       return;
     }
     const auto load = [&](auto& f, const char* name) {
@@ -58,15 +63,36 @@ namespace {
 
 const char* const kCreateError = "OSMesa could not create an OpenGL 3.3 core context: ";
 
-const OsMesa& osmesa() {
-  static const OsMesa lib;  // thread-safe initialization
-  if (!lib.error.empty()) throw RenderError(std::string(kCreateError) + lib.error);
-  return lib;
+// Copy k of libOSMesa, loaded on first use (thread-safe). Copy 0 is dlopen's; the others are
+// dlmopen's, each in a new link-map namespace with its own Mesa, LLVM and C library.
+const OsMesa& osmesa_copy(int k) {
+  static std::mutex mutex;
+  static std::array<std::unique_ptr<OsMesa>, kMaxGlInstances> copies;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (!copies[k]) copies[k] = std::make_unique<OsMesa>(k > 0);
+  return *copies[k];
+}
+
+// The copy a context of instance k uses: its own, or copy 0 where its own cannot be loaded (and
+// always under the sanitizers, whose runtime does not follow a second C library's allocations).
+const OsMesa& osmesa(int k, int* used) {
+  k = std::clamp(k, 0, kMaxGlInstances - 1);
+#if defined(LOOPSIM_SANITIZED)
+  k = 0;
+#endif
+  if (k > 0 && osmesa_copy(k).error.empty()) {
+    *used = k;
+    return osmesa_copy(k);
+  }
+  *used = 0;
+  const OsMesa& first = osmesa_copy(0);
+  if (!first.error.empty()) throw RenderError(std::string(kCreateError) + first.error);
+  return first;
 }
 
 }  // namespace
 
-GlContext::GlContext() : os_(&osmesa()) {
+GlContext::GlContext(int instance) : os_(&osmesa(instance, &instance_)) {
   const OsMesa& os = *os_;
   const int attribs[] = {OSMESA_FORMAT,
                          OSMESA_RGBA,

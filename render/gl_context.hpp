@@ -96,9 +96,20 @@ struct OsMesa;  // the OSMesa entry points, from libOSMesa opened at the first c
 // One OSMesa context with a tiny default framebuffer (the renderer draws into its own FBOs).
 // Creation throws RenderError: "OSMesa could not create an OpenGL 3.3 core context: ..." (also
 // when libOSMesa.so.8 cannot be loaded: the Debian package libosmesa6).
+// Instances: llvmpipe rasterizes with one set of threads per process copy of Mesa, shared by its
+// contexts under a lock, and a context's draw waits for its own tiles there; two contexts of one
+// copy drawing in two threads take turns. A context of instance k ≥ 1 is made in copy k of
+// libOSMesa, loaded by dlmopen into a link-map namespace of its own, with its own rasterizer
+// threads — so that drawing threads with contexts of different instances draw at once, as
+// separate processes would. Copy 0 (dlopen) serves instance 0 and every instance whose copy cannot
+// be loaded (and all of them under the sanitizers). Nothing is shared between copies but the
+// process: a context's GL objects and entry points are its own anyway.
+constexpr int kMaxGlInstances = 4;
+
 class GlContext {
  public:
-  GlContext();
+  explicit GlContext(int instance = 0);  // instance in 0 .. kMaxGlInstances − 1 (clamped)
+  int instance() const { return instance_; }  // the copy of libOSMesa it was made in
   ~GlContext();
   GlContext(const GlContext&) = delete;
   GlContext& operator=(const GlContext&) = delete;
@@ -110,6 +121,7 @@ class GlContext {
   const std::string& description() const { return description_; }
 
  private:
+  int instance_ = 0;
   const OsMesa* os_ = nullptr;
   OSMesaContext context_ = nullptr;
   unsigned char buffer_[4 * 4 * 4] = {};  // 4×4 RGBA default framebuffer, never drawn into

@@ -18,6 +18,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <unordered_map>
 
 #include "render/gl_context.hpp"
@@ -154,6 +157,20 @@ struct GpuMesh {
   Vec3 center = Vec3::Zero();       // bounding box centre and half extents, mesh frame
   Vec3 half_extent = Vec3::Zero();
   bool closed = false;              // the unit primitives and closed meshes (closed_outward): back faces culled
+};
+
+// A mesh's triangles reordered for the post-transform vertex cache (llvmpipe's vertex stage is the
+// cost of a large mesh), then, with `simplify` and for meshes of 256 triangles or more, a chain of
+// simplified levels (meshoptimizer) after them in the same index array: the first at ≤ 0.5 % of
+// the mesh's extent and at most an eighth of its triangles, each next one simplified from the one
+// before to a quarter of its triangles, until fewer than 256 are left or a level would keep more
+// than half of its input. A level's error bound is the sum of the deviations of the
+// simplifications that led to it (each measured against its own input), so it bounds the
+// deviation from the full mesh.
+struct IndexChain {
+  std::vector<std::uint32_t> indices;
+  GLsizei full_count = 0;  // the full mesh: indices [0, full_count)
+  std::vector<GpuMesh::Level> levels;
 };
 
 // Interleaved position + normal, three indices per triangle.
@@ -345,13 +362,13 @@ struct Renderer::Impl {
   Renderer::FrameStats stats;
   long* triangles = &stats.triangles;  // where draw_mesh counts: the pass being drawn
 
-  explicit Impl(const RenderOptions& o) : options(o), gl(context.gl()) {}
+  explicit Impl(const RenderOptions& o) : options(o), context(o.gl_instance), gl(context.gl()) {}
   ~Impl();
 
   GLuint compile(GLenum type, const std::string& source, const char* what);
   GLuint link(const std::string& vs, const std::string& fs, const char* what);
   const LitProgram& program(bool ground, bool shadows);
-  GpuMesh upload(const std::vector<float>& v, const std::vector<std::uint32_t>& idx, bool closed, bool simplify = false);
+  GpuMesh upload(const std::vector<float>& v, const IndexChain& chain, bool closed);
   // A unit primitive at several resolutions, finest first; errors[l]: level l's largest deviation
   // from the exact shape, in mesh units.
   GpuMesh upload_primitive(const std::vector<MeshBuilder>& levels, const std::vector<double>& errors);
@@ -444,21 +461,15 @@ const LitProgram& Renderer::Impl::program(bool ground, bool shadows) {
   return p;
 }
 
-GpuMesh Renderer::Impl::upload(const std::vector<float>& v, const std::vector<std::uint32_t>& idx_in, bool closed,
-                               bool simplify) {
-  GpuMesh m;
-  m.closed = closed;
-  // Triangles reordered for the post-transform vertex cache (llvmpipe's vertex stage is the cost of
-  // a large mesh), then, for meshes of 256 triangles or more, a chain of simplified levels
-  // (meshoptimizer): the first at ≤ 0.5 % of the mesh's extent and at most an eighth of its
-  // triangles, each next one simplified from the one before to a quarter of its triangles, until
-  // fewer than 256 are left or a level would keep more than half of its input. A level's error
-  // bound is the sum of the deviations of the simplifications that led to it (each measured
-  // against its own input), so it bounds the deviation from the full mesh.
+namespace {
+
+IndexChain index_chain(const std::vector<float>& v, const std::vector<std::uint32_t>& idx_in, bool simplify) {
+  IndexChain c;
   const std::size_t nv = v.size() / 6;
-  std::vector<std::uint32_t> idx(idx_in.size());
+  std::vector<std::uint32_t>& idx = c.indices;
+  idx.resize(idx_in.size());
   if (!idx.empty()) meshopt_optimizeVertexCache(idx.data(), idx_in.data(), idx_in.size(), nv);
-  m.index_count = static_cast<GLsizei>(idx.size());
+  c.full_count = static_cast<GLsizei>(idx.size());
   if (simplify && idx.size() >= 3 * 256) {
     const double scale = meshopt_simplifyScale(v.data(), nv, 6 * sizeof(float));
     std::vector<std::uint32_t> from(idx), lod(idx.size());
@@ -473,14 +484,36 @@ GpuMesh Renderer::Impl::upload(const std::vector<float>& v, const std::vector<st
       if (lod.empty() || 2 * lod.size() > from.size()) break;
       meshopt_optimizeVertexCache(lod.data(), lod.data(), lod.size(), nv);
       bound += double(error) * scale;
-      m.levels.push_back({static_cast<GLsizei>(idx.size()), static_cast<GLsizei>(lod.size()), bound});
+      c.levels.push_back({static_cast<GLsizei>(idx.size()), static_cast<GLsizei>(lod.size()), bound});
       idx.insert(idx.end(), lod.begin(), lod.end());
       from.assign(lod.begin(), lod.end());
       target = from.size() / 4 / 3 * 3;
       limit = 1.0f;
     }
   }
-  to_gpu(m, v, idx);
+  return c;
+}
+
+// The index chain of a mesh file, made once per process and shared by every renderer (renderers in
+// parallel threads draw the same meshes; a 1.3 M-triangle mesh's chain takes ~2 s of CPU). Made
+// under the lock: a second renderer asking for the same mesh waits for it instead of repeating it.
+std::shared_ptr<const IndexChain> shared_index_chain(const std::shared_ptr<const MeshData>& mesh) {
+  static std::mutex mutex;
+  static std::map<const MeshData*, std::pair<std::shared_ptr<const MeshData>, std::shared_ptr<const IndexChain>>> chains;
+  std::lock_guard<std::mutex> lock(mutex);
+  auto& entry = chains[mesh.get()];
+  if (!entry.second) entry = {mesh, std::make_shared<const IndexChain>(index_chain(mesh->vertices, mesh->indices, true))};
+  return entry.second;
+}
+
+}  // namespace
+
+GpuMesh Renderer::Impl::upload(const std::vector<float>& v, const IndexChain& chain, bool closed) {
+  GpuMesh m;
+  m.closed = closed;
+  m.index_count = chain.full_count;
+  m.levels = chain.levels;
+  to_gpu(m, v, chain.indices);
   return m;
 }
 
@@ -576,7 +609,7 @@ void Renderer::Impl::setup() {
     depth_light_mvp = gl.GetUniformLocation(depth_program, "u_light_mvp");
   }
 
-  const auto up = [&](const MeshBuilder& m, bool closed) { return upload(m.v, m.i, closed); };
+  const auto up = [&](const MeshBuilder& m, bool closed) { return upload(m.v, index_chain(m.v, m.i, false), closed); };
   box = up(unit_box(), true);
   // Cylinders and spheres at coarser resolutions too, chosen by the meshes' rule (the drawn
   // deviation below half a pixel, one shadow texel): a suspension link 2 cm thick, 8 m away, needs
@@ -692,7 +725,7 @@ const GpuMesh& Renderer::Impl::mesh_for(const DrawItem& item) {
   }
   if (const auto it = meshes.find(item.mesh_path); it != meshes.end()) return it->second;
   const std::shared_ptr<const MeshData> data = MeshCache::shared().get(item.mesh_path);
-  return meshes.emplace(item.mesh_path, upload(data->vertices, data->indices, data->closed, true)).first->second;
+  return meshes.emplace(item.mesh_path, upload(data->vertices, *shared_index_chain(data), data->closed)).first->second;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -921,6 +954,8 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
 }
 
 Renderer::FrameStats Renderer::stats() const { return impl_->stats; }
+
+int Renderer::gl_instance() const { return impl_->context.instance(); }
 
 void Renderer::finish() {
   impl_->context.make_current();

@@ -40,6 +40,9 @@ struct RenderOptions {
   bool level_of_detail = true;
   std::array<float, 3> background{0.85f, 0.88f, 0.92f};
   Vec3 light_direction{-0.4, -0.3, -1.0};  // world, towards which the light shines
+  // The copy of libOSMesa the renderer's context is made in (gl_context.hpp, instances): renderers
+  // drawing in parallel threads each take their own.
+  int gl_instance = 0;
 };
 
 // Throws RenderError (with a clear message) when OSMesa is missing or the context fails.
@@ -60,6 +63,9 @@ class Renderer {
     long triangles = 0, shadow_triangles = 0;
   };
   FrameStats stats() const;
+  // The copy of libOSMesa the context was made in: options.gl_instance, or 0 where that copy could
+  // not be loaded (gl_context.hpp).
+  int gl_instance() const;
   // Waits until the last draw() is rasterized (glFinish; read() waits by itself): for timing.
   void finish();
 

@@ -46,7 +46,8 @@ loopsim_add_test(test_cli cli/test_check.cpp cli/test_run.cpp cli/test_sweep.cpp
   cli/test_study.cpp)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_cli loopsim)
-loopsim_add_test(test_app app/test_run_summary.cpp app/test_run_scene.cpp app/test_sweep_plan.cpp app/test_sweep_collect.cpp)
+loopsim_add_test(test_app app/test_run_summary.cpp app/test_run_scene.cpp app/test_sweep_plan.cpp app/test_sweep_collect.cpp
+  app/test_frame_writer.cpp)
 target_link_libraries(test_app PRIVATE loopsim::app)
 loopsim_add_test(test_robustness cli/test_robustness.cpp)
 target_link_libraries(test_robustness PRIVATE nlohmann_json::nlohmann_json)

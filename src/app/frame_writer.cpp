@@ -5,12 +5,14 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <stdexcept>
 
 #include "dynamics/constraints.hpp"
 #include "dynamics/kinematics.hpp"
@@ -25,13 +27,10 @@ namespace loopsim {
 
 namespace fs = std::filesystem;
 
-FrameWriter::FrameWriter(const Model& model, const render::FrameSettings& settings, const fs::path& dir)
+FrameWriter::FrameWriter(const Model& model, const render::FrameSettings& settings, const fs::path& dir, int draw_threads)
     : model_(model), settings_(settings), frames_dir_(dir / "frames") {
-  if (settings_.mode == render::FrameSettings::CameraMode::Follow) {
-    follow_link_ = model.find_link(settings_.follow_link);
-    if (follow_link_ < 0)
-      throw InputError({model.file, 0}, "render.camera.link names unknown link '" + settings_.follow_link + "'");
-  }
+  if (settings_.mode == render::FrameSettings::CameraMode::Follow && model.find_link(settings_.follow_link) < 0)
+    throw InputError({model.file, 0}, "render.camera.link names unknown link '" + settings_.follow_link + "'");
   // Every mesh read before the first frame (and before the run): a file assimp cannot read is bad
   // input at the link that names it, not a failure in the middle of the frames.
   for (const Link& link : model.links)
@@ -48,9 +47,26 @@ FrameWriter::FrameWriter(const Model& model, const render::FrameSettings& settin
   for (const auto& e : fs::directory_iterator(frames_dir_))
     if (e.path().filename().string().rfind("frame_", 0) == 0 || e.path().filename().string().rfind("index.csv.tmp", 0) == 0)
       fs::remove(e.path());
-  renderer_ = std::make_unique<render::Renderer>(settings_.options);
-  write_index();
+  if (draw_threads <= 0) draw_threads = std::thread::hardware_concurrency() >= 2 ? 2 : 1;
+  // Each drawing thread makes its renderer (its GL context is current on that thread only); the
+  // constructor waits for them, so that a context that cannot be made is an error here.
+  drawing_ = draw_threads;
+  for (int k = 0; k < draw_threads; ++k) drawers_.emplace_back([this, k] { draw_loop(k); });
   encoder_ = std::thread([this] { encode_loop(); });
+  std::exception_ptr failed;
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    cv_.wait(lock, [&] { return ready_ == draw_threads; });
+    failed = error_;
+    if (!failed) write_index();
+  }
+  if (failed) {
+    try {
+      finish();
+    } catch (...) {
+    }
+    std::rethrow_exception(failed);
+  }
 }
 
 FrameWriter::~FrameWriter() {
@@ -60,29 +76,98 @@ FrameWriter::~FrameWriter() {
   }
 }
 
+std::string FrameWriter::frame_path(long index) const {
+  char name[32];
+  std::snprintf(name, sizeof name, "frame_%06ld.png", index);
+  return (frames_dir_ / name).string();
+}
+
+void FrameWriter::fail(std::exception_ptr e, long index) {
+  if (index < stop_at_) {
+    stop_at_ = index;
+    error_ = e;
+  }
+  const auto after = [&](const auto& x) { return x.index >= stop_at_; };
+  jobs_.erase(std::remove_if(jobs_.begin(), jobs_.end(), after), jobs_.end());
+  encoded_.erase(std::remove_if(encoded_.begin(), encoded_.end(), after), encoded_.end());
+  cv_.notify_all();
+}
+
+void FrameWriter::draw_loop(int k) {
+  std::unique_ptr<render::Renderer> renderer;
+  std::exception_ptr made;
+  try {
+    render::RenderOptions options = settings_.options;
+    options.gl_instance = k;  // a copy of Mesa of its own: its own rasterizer threads
+    renderer = std::make_unique<render::Renderer>(options);
+  } catch (...) {
+    made = std::current_exception();
+  }
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (made) fail(made, -1);
+  ++ready_;
+  cv_.notify_all();
+  render::FrameSettings settings = settings_;
+  while (renderer) {
+    cv_.wait(lock, [&] { return !jobs_.empty() || closing_; });
+    if (jobs_.empty()) break;
+    Job job = std::move(jobs_.front());
+    jobs_.pop_front();
+    settings.camera = job.camera;
+    settings.camera_placed = job.camera_placed;
+    cv_.notify_all();
+    lock.unlock();
+    render::Image image;
+    std::exception_ptr drawn;
+    try {
+      image = render::draw_frame(*renderer, model_, settings, job.X_WL, job.t, job.channel);
+    } catch (...) {
+      drawn = std::current_exception();
+    }
+    lock.lock();
+    if (drawn) {
+      fail(drawn, job.index);
+      continue;
+    }
+    cv_.wait(lock, [&] { return encoded_.size() < 4; });  // at most four frames in memory
+    if (job.index < stop_at_) encoded_.push_back({job.index, std::move(image)});
+    cv_.notify_all();
+  }
+  --drawing_;
+  cv_.notify_all();
+  lock.unlock();
+  renderer.reset();  // its context is current on this thread
+}
+
 void FrameWriter::encode_loop() {
   for (;;) {
-    std::pair<std::string, render::Image> job;
+    Encoded job;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      cv_.wait(lock, [&] { return !queue_.empty() || done_; });
-      if (queue_.empty()) return;
-      job = std::move(queue_.front());
-      queue_.pop_front();
+      cv_.wait(lock, [&] { return !encoded_.empty() || (drawing_ == 0 && closing_); });
+      if (encoded_.empty()) return;
+      job = std::move(encoded_.front());
+      encoded_.pop_front();
     }
     cv_.notify_all();
+    const std::string path = frame_path(job.index), tmp = path + ".tmp";
     try {
-      const std::string tmp = job.first + ".tmp";
-      render::write_png(tmp, job.second, settings_.compression);
-      if (std::rename(tmp.c_str(), job.first.c_str()) != 0)
-        throw OutputError("cannot write " + job.first + ": " + std::strerror(errno));
+      render::write_png(tmp, std::move(job.image), settings_.compression);
+      if (std::rename(tmp.c_str(), path.c_str()) != 0)
+        throw OutputError("cannot write " + path + ": " + std::strerror(errno));
+    } catch (...) {
+      std::remove(tmp.c_str());
       std::lock_guard<std::mutex> lock(mutex_);
-      ++written_;
+      fail(std::current_exception(), job.index);
+      continue;
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    complete_[job.index] = 1;
+    while (written_ < static_cast<long>(complete_.size()) && complete_[written_]) ++written_;
+    try {
       if (std::chrono::steady_clock::now() - index_time_ > std::chrono::milliseconds(200)) write_index();
-    } catch (const std::exception& e) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (error_.empty()) error_ = e.what();
-      std::remove((job.first + ".tmp").c_str());
+    } catch (...) {
+      fail(std::current_exception(), written_);
     }
   }
 }
@@ -101,38 +186,45 @@ void FrameWriter::write_index() {
 }
 
 void FrameWriter::frame(double t, const std::vector<Transform>& X_WL, double channel) {
-  render::Image image = render::draw_frame(*renderer_, model_, settings_, X_WL, t, channel);
-  char name[32];
-  std::snprintf(name, sizeof name, "frame_%06ld.png", count_);
-  {
-    std::unique_lock<std::mutex> lock(mutex_);
-    cv_.wait(lock, [&] { return queue_.size() < 4; });  // bounded: at most four frames in memory
-    if (!error_.empty()) throw OutputError(error_);
-    times_.push_back(t);
-    queue_.emplace_back((frames_dir_ / name).string(), std::move(image));
-  }
-  cv_.notify_all();
+  std::unique_lock<std::mutex> lock(mutex_);
+  // At most one frame waiting per drawing thread: the poses are not copied ahead of the drawing.
+  cv_.wait(lock, [&] { return jobs_.size() < drawers_.size() || error_; });
+  // A failure stops the frames: the ones queued before the first that failed are still written.
+  if (error_) std::rethrow_exception(error_);
+  if (finished_) throw std::logic_error("FrameWriter::frame after finish()");
+  if (settings_.mode == render::FrameSettings::CameraMode::Fixed && !settings_.camera_placed)
+    render::place_camera(settings_, render::build_scene(model_, X_WL));
+  times_.push_back(t);
+  complete_.push_back(0);
+  jobs_.push_back({count_, t, X_WL, channel, settings_.camera, settings_.camera_placed});
   ++count_;
+  cv_.notify_all();
 }
 
 void FrameWriter::finish() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (done_) return;
-    done_ = true;
+    if (finished_) return;
+    finished_ = true;
+    closing_ = true;
   }
   cv_.notify_all();
+  for (std::thread& t : drawers_)
+    if (t.joinable()) t.join();
   if (encoder_.joinable()) encoder_.join();
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    try {
-      indexed_ = -1;  // written once more, whatever the throttle says
-      write_index();
-    } catch (const std::exception& e) {
-      if (error_.empty()) error_ = e.what();
-    }
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (error_) {
+    // Frames after the first one missing are not listed: removed, so that every frame file is.
+    for (long k = written_; k < count_; ++k)
+      if (complete_[k]) std::remove(frame_path(k).c_str());
   }
-  if (!error_.empty()) throw OutputError(error_);
+  try {
+    indexed_ = -1;  // written once more, whatever the throttle says
+    write_index();
+  } catch (...) {
+    if (!error_) error_ = std::current_exception();
+  }
+  if (error_) std::rethrow_exception(error_);
 }
 
 FrameSink::FrameSink(const Model& model, FrameWriter& writer, double fps, const std::string& channel)

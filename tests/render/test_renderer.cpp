@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <random>
+#include <thread>
 #include <cstring>
 
 #include <unistd.h>
@@ -221,6 +222,65 @@ TEST(Renderer, ReadBeforeDrawIsTheBackgroundAndFramesRepeatExactly) {
   r.draw({}, camera);  // a different frame in between
   r.draw(items, camera);
   EXPECT_TRUE(compare_images(first, r.read()).identical());
+}
+
+// Renderers of two instances (gl_context.hpp: two copies of Mesa, each with its rasterizer
+// threads) drawing at the same time in two threads make the picture one renderer makes alone.
+TEST(Renderer, TwoInstancesDrawingAtOnceMakeTheSamePictures) {
+  RenderOptions o = small(96, 72);
+  o.ground = true;
+  o.shadows = true;
+  const auto scene = [](int k) {
+    return std::vector<DrawItem>{
+        item(DrawItem::Shape::Box, Vec3(0.1 * k, 0, 0.5), Vec3(0.6, 0.4, 0.3), {0.8f, 0.3f, 0.2f, 1}),
+        item(DrawItem::Shape::Sphere, Vec3(-0.5, 0.2 * k, 0.8), Vec3::Constant(0.4), {0.2f, 0.7f, 0.3f, 1}),
+        item(DrawItem::Shape::Cylinder, Vec3(0.6, 0.3, 0.4), Vec3(0.2, 0.2, 0.8), {0.3f, 0.3f, 0.9f, 0.5f})};
+  };
+  Camera camera;
+  camera.eye = Vec3(3, -3, 2);
+  camera.target = Vec3(0, 0, 0.5);
+  constexpr int kFrames = 12;
+  std::vector<Image> alone;
+  {
+    Renderer r(o);
+    EXPECT_EQ(r.gl_instance(), 0);
+    for (int k = 0; k < kFrames; ++k) {
+      r.draw(scene(k), camera);
+      alone.push_back(r.read());
+    }
+  }
+  std::vector<Image> together[2];
+  int instance[2] = {-1, -1};
+  std::string error[2];
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 2; ++t)
+    threads.emplace_back([&, t] {
+      try {
+        RenderOptions mine = o;
+        mine.gl_instance = t;
+        Renderer r(mine);
+        instance[t] = r.gl_instance();
+        for (int k = 0; k < kFrames; ++k) {
+          r.draw(scene(k), camera);
+          together[t].push_back(r.read());
+        }
+      } catch (const std::exception& e) {
+        error[t] = e.what();
+      }
+    });
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(error[0], "");
+  EXPECT_EQ(error[1], "");
+  EXPECT_EQ(instance[0], 0);
+#if defined(LOOPSIM_SANITIZED)
+  EXPECT_EQ(instance[1], 0) << "the sanitizers' builds keep one copy of Mesa";
+#else
+  EXPECT_EQ(instance[1], 1) << "libOSMesa could not be loaded a second time (dlmopen)";
+#endif
+  for (int t = 0; t < 2; ++t) {
+    ASSERT_EQ(together[t].size(), std::size_t(kFrames));
+    for (int k = 0; k < kFrames; ++k) EXPECT_TRUE(compare_images(alone[k], together[t][k]).identical()) << t << " " << k;
+  }
 }
 
 TEST(Renderer, TransparentItemsBlendOverOpaqueOnes) {
