@@ -6,15 +6,17 @@
 // context and renderer (two where the machine has two cores or more), and encoded and written by
 // one more thread. llvmpipe draws a frame in two phases that do not overlap within one context:
 // the calling thread transforms and bins the triangles, then its rasterizer threads shade the
-// tiles while the caller waits for the read-back; with a second context one frame's binning,
-// read-back and PNG run while the other's tiles are shaded (measured on the J-turn below).
+// tiles while the caller waits for the read-back; with a second context, in a copy of Mesa of its
+// own (render/gl_context.hpp: instances), one frame's binning, read-back and PNG run while the
+// other's tiles are shaded (README, rendering: 0.8× the wall time of one thread on the J-turn, the
+// same CPU time).
 // Frames are byte-identical whichever thread draws them (tests/app). A new file per frame, no
 // fsync. Each PNG is written to a temporary name and renamed when complete, and index.csv
 // (replaced by temp and rename at most every 0.2 s of wall time, and at finish()) lists the
 // frames written so far without a gap — so that a killed run leaves only whole frames, each listed
-// or about to be. A failed draw or write stops the frames: it is thrown by the next frame() or by
-// finish(), and frames after the first one missing are removed, so that the index lists every
-// frame file.
+// or about to be. A failed draw or write stops the frames at the earliest frame that failed: it is
+// thrown by the next frame() and by finish(), the frames before it are still written, and those
+// after it removed, so that the index lists every frame file.
 #pragma once
 
 #include <chrono>
