@@ -50,17 +50,30 @@ FrameWriter::FrameWriter(const Model& model, const render::FrameSettings& settin
   if (draw_threads <= 0) draw_threads = std::thread::hardware_concurrency() >= 2 ? 2 : 1;
   // Each drawing thread makes its renderer (its GL context is current on that thread only); the
   // constructor waits for them, so that a context that cannot be made is an error here.
-  drawing_ = draw_threads;
-  for (int k = 0; k < draw_threads; ++k) drawers_.emplace_back([this, k] { draw_loop(k); });
-  encoder_ = std::thread([this] { encode_loop(); });
   std::exception_ptr failed;
-  {
+  try {
+    for (int k = 0; k < draw_threads; ++k) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++drawing_;
+      }
+      try {
+        drawers_.emplace_back([this, k] { draw_loop(k); });
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        --drawing_;
+        throw;
+      }
+    }
+    encoder_ = std::thread([this] { encode_loop(); });
     std::unique_lock<std::mutex> lock(mutex_);
     cv_.wait(lock, [&] { return ready_ == draw_threads; });
     failed = error_;
     if (!failed) write_index();
+  } catch (...) {  // a thread that cannot be started, index.csv that cannot be written
+    failed = std::current_exception();
   }
-  if (failed) {
+  if (failed) {  // no thread is left running: an exception leaving here with one would terminate
     try {
       finish();
     } catch (...) {
