@@ -5,8 +5,9 @@
 //      texture, seen by an orthographic light camera fitted to the casters' bounding spheres, one
 //      texel per pixel footprint at the nearest caster;
 //   3. main pass into the (multisampled) FBO: opaque items, the checker ground, then transparent
-//      items back to front with blending; Blinn–Phong per pixel (render/shading.hpp), one
-//      bilinear depth-compare lookup per pixel on the shadow map (2×2 PCF);
+//      items back to front with blending, each skipped when its bounding sphere is outside the
+//      view frustum; Blinn–Phong per pixel (render/shading.hpp), one bilinear depth-compare
+//      lookup per pixel on the shadow map (2×2 PCF);
 //   4. MSAA resolve by a blit into a single-sampled FBO, which read() reads back and flips.
 // Shaders are compiled, unit meshes built and FBOs allocated once, in the constructor; file
 // meshes are uploaded once per renderer (parsed once per process, render/mesh_cache.hpp).
@@ -15,6 +16,7 @@
 #include <meshoptimizer.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -876,7 +878,24 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
   };
   const LitProgram& body = m.program(false, shadows);
   frame_uniforms(body);
+  // The view frustum's six planes, inward (rows of P V combined, Gribb and Hartmann), normalized
+  // so that a plane's value at a point is its distance.
+  std::array<Eigen::Vector4d, 6> planes;
+  for (int k = 0; k < 6; ++k) {
+    const Eigen::Vector4d plane = PV.row(3).transpose() + (k % 2 ? -1.0 : 1.0) * PV.row(k / 2).transpose();
+    planes[k] = plane / plane.head<3>().norm();
+  }
+  const auto outside_view = [&](const Impl::Prepared& p) {
+    if (!o.frustum_culling) return false;
+    for (const Eigen::Vector4d& plane : planes)
+      if (plane.head<3>().dot(p.center) + plane(3) < -p.radius) return true;
+    return false;
+  };
   const auto draw_item = [&](const Impl::Prepared& p) {
+    if (outside_view(p)) {
+      ++m.stats.culled;
+      return;
+    }
     gl.UniformMatrix4fv(body.mvp, 1, GL_FALSE, p.mvp.data());
     gl.UniformMatrix4fv(body.model, 1, GL_FALSE, p.model.data());
     gl.UniformMatrix3fv(body.normal_matrix, 1, GL_FALSE, p.normal.data());

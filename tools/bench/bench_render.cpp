@@ -265,6 +265,34 @@ void BM_MillionTriangles(benchmark::State& state) {
   }
 }
 
+// The same link 2 m behind the camera (which looks away from it): outside the view frustum, not
+// drawn in the main pass with culling (first arg 1, the default), drawn and clipped away without
+// (0); level of detail on (second arg 1) or off. The shadow pass draws it either way (it may cast
+// into the picture).
+void BM_MillionTrianglesBehind(benchmark::State& state) {
+  DrawItem mesh;
+  mesh.shape = DrawItem::Shape::Mesh;
+  mesh.mesh_path = icosphere_stl(8);
+  mesh.X_WG.p = Vec3(0.0, 0.0, 1.0);
+  mesh.scale = Vec3::Constant(0.5);
+  mesh.rgba = {0.85f, 0.6f, 0.2f, 1.0f};
+  const std::vector<DrawItem> items = {mesh};
+  Camera c;
+  c.eye = mesh.X_WG.p + 2.0 * Vec3(0.6, -0.6, 0.52).normalized();
+  c.target = c.eye + (c.eye - mesh.X_WG.p);
+  RenderOptions o;
+  o.frustum_culling = state.range(0) != 0;
+  o.level_of_detail = state.range(1) != 0;
+  Renderer r(o);
+  r.draw(items, c);
+  r.finish();
+  for (auto _ : state) {
+    r.draw(items, c);
+    r.finish();
+  }
+  state.counters["triangles"] = static_cast<double>(r.stats().triangles);
+}
+
 BENCHMARK(BM_BuildScene)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Draw)->Apply(sizes)->Args({640, 480, 1})->Args({1280, 720, 1});
 BENCHMARK(BM_Readback)->Apply(sizes);
@@ -273,6 +301,7 @@ BENCHMARK(BM_EncodePng)->Apply(sizes);
 BENCHMARK(BM_VehicleDraw)->Apply(vehicle_sizes);
 BENCHMARK(BM_VehicleFrame)->Apply(vehicle_sizes);
 BENCHMARK(BM_MillionTriangles)->Args({2, 1})->Args({10, 1})->Args({40, 1})->Args({2, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MillionTrianglesBehind)->Args({1, 1})->Args({0, 1})->Args({1, 0})->Args({0, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace loopsim::render
