@@ -142,7 +142,7 @@ void FrameWriter::draw_loop(int k) {
       fail(drawn, job.index);
       continue;
     }
-    cv_.wait(lock, [&] { return encoded_.size() < 4; });  // at most four frames in memory
+    cv_.wait(lock, [&] { return encoded_.size() < 4; });  // at most four images waiting to be encoded
     if (job.index < stop_at_) encoded_.push_back({job.index, std::move(image)});
     cv_.notify_all();
   }

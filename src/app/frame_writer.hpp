@@ -85,7 +85,8 @@ class FrameWriter {
   void write_index();  // under mutex_
   std::string frame_path(long index) const;
   // Drawing threads take jobs_ (at most one waiting per thread); the encoder takes encoded_ (at most
-  // four images in memory). error_ is the failure of the earliest frame that failed, stop_at_ that
+  // four images waiting: with one more per drawing thread and the one being encoded, at most seven
+  // frame images are in memory with two drawing threads). error_ is the failure of the earliest frame that failed, stop_at_ that
   // frame (−1: a renderer could not be made): frames from it on are neither drawn nor written,
   // and frame() throws error_; the frames before it are still drawn and written.
   std::mutex mutex_;
