@@ -356,6 +356,7 @@ struct Renderer::Impl {
     double scale;  // the largest of the item's scale factors (mesh units -> metres)
     std::array<float, 4> rgba;
     bool mirrored;  // negative scale determinant: the winding flips
+    bool caster = false;  // drawn in the shadow pass: opaque enough, and its shadow can reach the view
   };
   std::vector<Prepared> prepared;
   std::vector<int> order;
@@ -774,8 +775,32 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
     m.prepared.push_back(p);
   }
 
-  // 2. Shadow pass: an orthographic light camera around the casters (alpha >= 0.5).
+  // The view frustum's six planes, inward (rows of P V combined, Gribb and Hartmann), normalized
+  // so that a plane's value at a point is its distance. An item is outside the view when its
+  // bounding sphere is wholly outside one plane; its shadow cannot reach the view when, besides,
+  // the light does not travel towards that plane's inside (the sphere swept along the light stays
+  // outside it).
+  std::array<Eigen::Vector4d, 6> planes;
+  for (int k = 0; k < 6; ++k) {
+    const Eigen::Vector4d plane = PV.row(3).transpose() + (k % 2 ? -1.0 : 1.0) * PV.row(k / 2).transpose();
+    planes[k] = plane / plane.head<3>().norm();
+  }
   const Vec3 light = o.light_direction.norm() > 0 ? o.light_direction.normalized() : Vec3(0, 0, -1);
+  const auto outside = [&](const Impl::Prepared& p, bool swept) {
+    if (!o.frustum_culling) return false;
+    for (const Eigen::Vector4d& plane : planes)
+      if (plane.head<3>().dot(p.center) + plane(3) < -p.radius && (!swept || plane.head<3>().dot(light) <= 0.0))
+        return true;
+    return false;
+  };
+  const auto outside_view = [&](const Impl::Prepared& p) { return outside(p, false); };
+  for (Impl::Prepared& p : m.prepared) {
+    p.caster = p.rgba[3] >= 0.5f && !outside(p, true);
+    if (p.rgba[3] >= 0.5f && !p.caster) ++m.stats.shadow_culled;
+  }
+
+  // 2. Shadow pass: an orthographic light camera around the casters (alpha >= 0.5, and a shadow
+  // that can reach the view).
   Mat4d shadow_matrix = Mat4d::Identity();
   double texel_world = 0.0;
   bool shadows = false;
@@ -790,7 +815,7 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
     double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY, d0 = INFINITY, d1 = -INFINITY;
     double nearest = INFINITY;  // the nearest caster's distance from the eye (it sizes the map below)
     for (const Impl::Prepared& p : m.prepared) {
-      if (p.rgba[3] < 0.5f) continue;
+      if (!p.caster) continue;
       shadows = true;
       nearest = std::min(nearest, std::max(p.eye_distance - p.radius, camera.near_m));
       const double x = a.dot(p.center), y = b.dot(p.center), d = light.dot(p.center);
@@ -838,7 +863,7 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
       gl.UseProgram(m.depth_program);
       m.triangles = &m.stats.shadow_triangles;
       for (const Impl::Prepared& p : m.prepared) {
-        if (p.rgba[3] < 0.5f) continue;
+        if (!p.caster) continue;
         const Mat4f light_mvp = (L * p.model.cast<double>()).cast<float>();
         gl.UniformMatrix4fv(m.depth_light_mvp, 1, GL_FALSE, light_mvp.data());
         if (p.mesh->closed)
@@ -878,19 +903,6 @@ void Renderer::draw(const std::vector<DrawItem>& items, const Camera& camera) {
   };
   const LitProgram& body = m.program(false, shadows);
   frame_uniforms(body);
-  // The view frustum's six planes, inward (rows of P V combined, Gribb and Hartmann), normalized
-  // so that a plane's value at a point is its distance.
-  std::array<Eigen::Vector4d, 6> planes;
-  for (int k = 0; k < 6; ++k) {
-    const Eigen::Vector4d plane = PV.row(3).transpose() + (k % 2 ? -1.0 : 1.0) * PV.row(k / 2).transpose();
-    planes[k] = plane / plane.head<3>().norm();
-  }
-  const auto outside_view = [&](const Impl::Prepared& p) {
-    if (!o.frustum_culling) return false;
-    for (const Eigen::Vector4d& plane : planes)
-      if (plane.head<3>().dot(p.center) + plane(3) < -p.radius) return true;
-    return false;
-  };
   const auto draw_item = [&](const Impl::Prepared& p) {
     if (outside_view(p)) {
       ++m.stats.culled;

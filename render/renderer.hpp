@@ -38,9 +38,10 @@ struct RenderOptions {
   // invisible: below half a pixel at the item's nearest point in the picture, below one texel in
   // the shadow map.
   bool level_of_detail = true;
-  // Items whose bounding sphere lies wholly outside the view frustum are not drawn in the main pass
-  // (they still cast shadows: the shadow pass draws every caster). The picture is the same;
-  // llvmpipe would transform every vertex of such an item only to clip its triangles away.
+  // Items whose bounding sphere lies wholly outside the view frustum are not drawn in the main pass,
+  // and casters whose shadow cannot reach it (the sphere swept along the light stays outside) not
+  // in the shadow pass, whose map then covers only the casters that matter. The picture is the
+  // same; llvmpipe would transform every vertex of such an item only to clip its triangles away.
   bool frustum_culling = true;
   std::array<float, 3> background{0.85f, 0.88f, 0.92f};
   Vec3 light_direction{-0.4, -0.3, -1.0};  // world, towards which the light shines
@@ -66,6 +67,7 @@ class Renderer {
   struct FrameStats {
     long triangles = 0, shadow_triangles = 0;
     int culled = 0;  // items outside the view frustum, not drawn in the main pass
+    int shadow_culled = 0;  // casters whose shadow cannot reach the view, not drawn in the shadow pass
   };
   FrameStats stats() const;
   // The copy of libOSMesa the context was made in: options.gl_instance, or 0 where that copy could

@@ -321,6 +321,32 @@ TEST(Renderer, ItemsOutsideTheViewAreNotDrawnButStillCastTheirShadows) {
   EXPECT_GT(shadow.differing_pixels, 20) << "the sphere's shadow is in the picture";
 }
 
+// A sphere 8 m to the left of the picture: the light (−0.4, −0.3, −1) takes its shadow further
+// left, so it can shadow nothing in view. It is drawn in neither pass, and the picture — shadow map
+// included, which now spans only the casters that matter — is the one without it.
+TEST(Renderer, CastersWhoseShadowCannotReachTheViewAreLeftOutOfTheShadowPass) {
+  RenderOptions o = small(160, 120);
+  o.ground = true;
+  o.shadows = true;
+  Camera camera;
+  camera.eye = Vec3(0, -5, 1.5);
+  camera.target = Vec3(0, 0, 0.5);
+  camera.fov_deg = 45;
+  const DrawItem box = item(DrawItem::Shape::Box, Vec3(0, 0, 0.5), Vec3(0.6, 0.6, 0.6), {0.8f, 0.3f, 0.2f, 1});
+  const DrawItem left = item(DrawItem::Shape::Sphere, Vec3(-8.0, 0.0, 0.5), Vec3::Constant(0.6), {0.2f, 0.7f, 0.3f, 1});
+  Renderer r(o);
+  r.draw({box}, camera);
+  const Image alone = r.read();
+  const Renderer::FrameStats s_alone = r.stats();
+  r.draw({box, left}, camera);
+  const Image with = r.read();
+  const Renderer::FrameStats s_with = r.stats();
+  EXPECT_EQ(s_with.culled, 1);
+  EXPECT_EQ(s_with.shadow_culled, 1);
+  EXPECT_EQ(s_with.shadow_triangles, s_alone.shadow_triangles);
+  EXPECT_TRUE(compare_images(alone, with).identical());
+}
+
 TEST(Renderer, TransparentItemsBlendOverOpaqueOnes) {
   RenderOptions o = small();
   o.light_direction = Vec3(0, 1, 0);  // from the eye: n·l = 1 on the faces seen

@@ -265,10 +265,10 @@ void BM_MillionTriangles(benchmark::State& state) {
   }
 }
 
-// The same link 2 m behind the camera (which looks away from it): outside the view frustum, not
-// drawn in the main pass with culling (first arg 1, the default), drawn and clipped away without
-// (0); level of detail on (second arg 1) or off. The shadow pass draws it either way (it may cast
-// into the picture).
+// The same link 2 m behind the camera (which looks away from it, upwards, the light shining down):
+// outside the view frustum, and its shadow cannot reach it either, so with culling (first arg 1,
+// the default) it is drawn in neither pass; without (0) it is drawn and clipped away. Level of
+// detail on (second arg 1) or off.
 void BM_MillionTrianglesBehind(benchmark::State& state) {
   DrawItem mesh;
   mesh.shape = DrawItem::Shape::Mesh;
