@@ -203,12 +203,45 @@ MeshData load_mesh_file(const std::string& path_in) {
   return mesh;
 }
 
+MeshLevels mesh_levels(const std::vector<float>& v, const std::vector<std::uint32_t>& idx_in, bool simplify) {
+  MeshLevels c;
+  const std::size_t nv = v.size() / 6;
+  std::vector<std::uint32_t>& idx = c.indices;
+  idx.resize(idx_in.size());
+  if (!idx.empty()) meshopt_optimizeVertexCache(idx.data(), idx_in.data(), idx_in.size(), nv);
+  c.full_count = static_cast<std::uint32_t>(idx.size());
+  if (simplify && idx.size() >= 3 * 256) {
+    const double scale = meshopt_simplifyScale(v.data(), nv, 6 * sizeof(float));
+    std::vector<std::uint32_t> from(idx), lod(idx.size());
+    double bound = 0.0;
+    std::size_t target = idx.size() / 8 / 3 * 3;
+    float limit = 5e-3f;  // the first level keeps the mesh within 0.5 % of its extent; after it the
+                          // triangle count decides (the error is measured and carried in the bound)
+    while (from.size() >= 3 * 256) {
+      float error = 0.0f;
+      lod.resize(meshopt_simplify(lod.data(), from.data(), from.size(), v.data(), nv, 6 * sizeof(float), target, limit, 0,
+                                  &error));
+      if (lod.empty() || 2 * lod.size() > from.size()) break;
+      meshopt_optimizeVertexCache(lod.data(), lod.data(), lod.size(), nv);
+      bound += double(error) * scale;
+      c.levels.push_back({static_cast<std::uint32_t>(idx.size()), static_cast<std::uint32_t>(lod.size()), bound});
+      idx.insert(idx.end(), lod.begin(), lod.end());
+      from.assign(lod.begin(), lod.end());
+      target = from.size() / 4 / 3 * 3;
+      limit = 1.0f;
+    }
+  }
+  return c;
+}
+
 std::shared_ptr<const MeshData> MeshCache::get(const std::string& path) {
   const std::string key = normalized(path);
   std::lock_guard<std::mutex> lock(mutex_);
   if (const auto it = meshes_.find(key); it != meshes_.end()) return it->second;
   ++loads_;
-  auto mesh = std::make_shared<const MeshData>(load_mesh_file(key));
+  MeshData data = load_mesh_file(key);
+  data.drawn = mesh_levels(data.vertices, data.indices, true);  // once per file, for every renderer
+  auto mesh = std::make_shared<const MeshData>(std::move(data));
   meshes_.emplace(key, mesh);
   return mesh;
 }

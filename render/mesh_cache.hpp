@@ -15,12 +15,32 @@
 
 namespace loopsim::render {
 
+// A mesh's triangles reordered for the post-transform vertex cache (llvmpipe's vertex stage is the
+// cost of a large mesh), then, with `simplify`, for meshes of 256 triangles or more, a chain of
+// simplified levels (meshoptimizer) after them in the same index array: the first at ≤ 0.5 % of
+// the mesh's extent and at most an eighth of its triangles, each next one simplified from the one
+// before to a quarter of its triangles, until fewer than 256 are left or a level would keep more
+// than half of its input. A level's error bound is the sum of the deviations of the
+// simplifications that led to it (each measured against its own input), so it bounds the
+// deviation from the full mesh.
+struct MeshLevels {
+  std::vector<std::uint32_t> indices;  // the full mesh, then each simplified level
+  std::uint32_t full_count = 0;        // the full mesh: indices [0, full_count)
+  struct Level {
+    std::uint32_t first = 0, count = 0;  // its index range
+    double error = 0.0;                  // bound on its deviation from the full mesh, mesh units
+  };
+  std::vector<Level> levels;           // coarser after finer
+};
+MeshLevels mesh_levels(const std::vector<float>& vertices, const std::vector<std::uint32_t>& indices, bool simplify);
+
 struct MeshData {
   std::string path;                     // the file, absolute and normalized
   std::vector<float> vertices;          // x, y, z, nx, ny, nz per vertex, in the file's frame and units
   std::vector<std::uint32_t> indices;   // three per triangle
   Vec3 min = Vec3::Zero(), max = Vec3::Zero();  // bounding box of the vertices
   bool closed = false;                  // closed_outward(vertices, indices): back faces may be culled
+  MeshLevels drawn;                     // what the renderers draw (MeshCache::get makes it, once per file)
   std::size_t vertex_count() const { return vertices.size() / 6; }
   std::size_t triangle_count() const { return indices.size() / 3; }
 };

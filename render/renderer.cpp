@@ -20,9 +20,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <map>
-#include <memory>
-#include <mutex>
 #include <unordered_map>
 
 #include "render/gl_context.hpp"
@@ -151,28 +148,10 @@ struct GpuMesh {
   // one before (the first an eighth of the mesh), coarsest last (meshes only; none where
   // simplification did not pay): an index range and a bound on its deviation from the full mesh,
   // in mesh units.
-  struct Level {
-    GLsizei first = 0, count = 0;
-    double error = 0.0;
-  };
-  std::vector<Level> levels;
+  std::vector<MeshLevels::Level> levels;
   Vec3 center = Vec3::Zero();       // bounding box centre and half extents, mesh frame
   Vec3 half_extent = Vec3::Zero();
   bool closed = false;              // the unit primitives and closed meshes (closed_outward): back faces culled
-};
-
-// A mesh's triangles reordered for the post-transform vertex cache (llvmpipe's vertex stage is the
-// cost of a large mesh), then, with `simplify` and for meshes of 256 triangles or more, a chain of
-// simplified levels (meshoptimizer) after them in the same index array: the first at ≤ 0.5 % of
-// the mesh's extent and at most an eighth of its triangles, each next one simplified from the one
-// before to a quarter of its triangles, until fewer than 256 are left or a level would keep more
-// than half of its input. A level's error bound is the sum of the deviations of the
-// simplifications that led to it (each measured against its own input), so it bounds the
-// deviation from the full mesh.
-struct IndexChain {
-  std::vector<std::uint32_t> indices;
-  GLsizei full_count = 0;  // the full mesh: indices [0, full_count)
-  std::vector<GpuMesh::Level> levels;
 };
 
 // Interleaved position + normal, three indices per triangle.
@@ -371,7 +350,7 @@ struct Renderer::Impl {
   GLuint compile(GLenum type, const std::string& source, const char* what);
   GLuint link(const std::string& vs, const std::string& fs, const char* what);
   const LitProgram& program(bool ground, bool shadows);
-  GpuMesh upload(const std::vector<float>& v, const IndexChain& chain, bool closed);
+  GpuMesh upload(const std::vector<float>& v, const MeshLevels& chain, bool closed);
   // A unit primitive at several resolutions, finest first; errors[l]: level l's largest deviation
   // from the exact shape, in mesh units.
   GpuMesh upload_primitive(const std::vector<MeshBuilder>& levels, const std::vector<double>& errors);
@@ -386,8 +365,8 @@ struct Renderer::Impl {
   void draw_mesh(const GpuMesh& m, double scale = 1.0, double invisible = 0.0) {
     gl.BindVertexArray(m.vao);
     GLsizei first = 0, count = m.index_count;
-    for (const GpuMesh::Level& l : m.levels)
-      if (l.error * scale < invisible) first = l.first, count = l.count;
+    for (const MeshLevels::Level& l : m.levels)
+      if (l.error * scale < invisible) first = static_cast<GLsizei>(l.first), count = static_cast<GLsizei>(l.count);
     *triangles += count / 3;
     gl.DrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT,
                    reinterpret_cast<const void*>(std::size_t(first) * sizeof(std::uint32_t)));
@@ -464,57 +443,10 @@ const LitProgram& Renderer::Impl::program(bool ground, bool shadows) {
   return p;
 }
 
-namespace {
-
-IndexChain index_chain(const std::vector<float>& v, const std::vector<std::uint32_t>& idx_in, bool simplify) {
-  IndexChain c;
-  const std::size_t nv = v.size() / 6;
-  std::vector<std::uint32_t>& idx = c.indices;
-  idx.resize(idx_in.size());
-  if (!idx.empty()) meshopt_optimizeVertexCache(idx.data(), idx_in.data(), idx_in.size(), nv);
-  c.full_count = static_cast<GLsizei>(idx.size());
-  if (simplify && idx.size() >= 3 * 256) {
-    const double scale = meshopt_simplifyScale(v.data(), nv, 6 * sizeof(float));
-    std::vector<std::uint32_t> from(idx), lod(idx.size());
-    double bound = 0.0;
-    std::size_t target = idx.size() / 8 / 3 * 3;
-    float limit = 5e-3f;  // the first level keeps the mesh within 0.5 % of its extent; after it the
-                          // triangle count decides (the error is measured and carried in the bound)
-    while (from.size() >= 3 * 256) {
-      float error = 0.0f;
-      lod.resize(meshopt_simplify(lod.data(), from.data(), from.size(), v.data(), nv, 6 * sizeof(float), target, limit, 0,
-                                  &error));
-      if (lod.empty() || 2 * lod.size() > from.size()) break;
-      meshopt_optimizeVertexCache(lod.data(), lod.data(), lod.size(), nv);
-      bound += double(error) * scale;
-      c.levels.push_back({static_cast<GLsizei>(idx.size()), static_cast<GLsizei>(lod.size()), bound});
-      idx.insert(idx.end(), lod.begin(), lod.end());
-      from.assign(lod.begin(), lod.end());
-      target = from.size() / 4 / 3 * 3;
-      limit = 1.0f;
-    }
-  }
-  return c;
-}
-
-// The index chain of a mesh file, made once per process and shared by every renderer (renderers in
-// parallel threads draw the same meshes; a 1.3 M-triangle mesh's chain takes ~2 s of CPU). Made
-// under the lock: a second renderer asking for the same mesh waits for it instead of repeating it.
-std::shared_ptr<const IndexChain> shared_index_chain(const std::shared_ptr<const MeshData>& mesh) {
-  static std::mutex mutex;
-  static std::map<const MeshData*, std::pair<std::shared_ptr<const MeshData>, std::shared_ptr<const IndexChain>>> chains;
-  std::lock_guard<std::mutex> lock(mutex);
-  auto& entry = chains[mesh.get()];
-  if (!entry.second) entry = {mesh, std::make_shared<const IndexChain>(index_chain(mesh->vertices, mesh->indices, true))};
-  return entry.second;
-}
-
-}  // namespace
-
-GpuMesh Renderer::Impl::upload(const std::vector<float>& v, const IndexChain& chain, bool closed) {
+GpuMesh Renderer::Impl::upload(const std::vector<float>& v, const MeshLevels& chain, bool closed) {
   GpuMesh m;
   m.closed = closed;
-  m.index_count = chain.full_count;
+  m.index_count = static_cast<GLsizei>(chain.full_count);
   m.levels = chain.levels;
   to_gpu(m, v, chain.indices);
   return m;
@@ -536,7 +468,7 @@ GpuMesh Renderer::Impl::upload_primitive(const std::vector<MeshBuilder>& levels,
     if (l == 0)
       m.index_count = static_cast<GLsizei>(level.size());
     else
-      m.levels.push_back({static_cast<GLsizei>(idx.size()), static_cast<GLsizei>(level.size()), errors[l] + errors[0]});
+      m.levels.push_back({static_cast<std::uint32_t>(idx.size()), static_cast<std::uint32_t>(level.size()), errors[l] + errors[0]});
     v.insert(v.end(), levels[l].v.begin(), levels[l].v.end());
     idx.insert(idx.end(), level.begin(), level.end());
   }
@@ -612,7 +544,7 @@ void Renderer::Impl::setup() {
     depth_light_mvp = gl.GetUniformLocation(depth_program, "u_light_mvp");
   }
 
-  const auto up = [&](const MeshBuilder& m, bool closed) { return upload(m.v, index_chain(m.v, m.i, false), closed); };
+  const auto up = [&](const MeshBuilder& m, bool closed) { return upload(m.v, mesh_levels(m.v, m.i, false), closed); };
   box = up(unit_box(), true);
   // Cylinders and spheres at coarser resolutions too, chosen by the meshes' rule (the drawn
   // deviation below half a pixel, one shadow texel): a suspension link 2 cm thick, 8 m away, needs
@@ -728,7 +660,7 @@ const GpuMesh& Renderer::Impl::mesh_for(const DrawItem& item) {
   }
   if (const auto it = meshes.find(item.mesh_path); it != meshes.end()) return it->second;
   const std::shared_ptr<const MeshData> data = MeshCache::shared().get(item.mesh_path);
-  return meshes.emplace(item.mesh_path, upload(data->vertices, *shared_index_chain(data), data->closed)).first->second;
+  return meshes.emplace(item.mesh_path, upload(data->vertices, data->drawn, data->closed)).first->second;
 }
 
 // ---------------------------------------------------------------------------------------------
