@@ -80,10 +80,11 @@ const OsMesa& osmesa(int k, int* used) {
 #if defined(LOOPSIM_SANITIZED)
   k = 0;
 #endif
-  if (k > 0 && osmesa_copy(k).error.empty()) {
-    *used = k;
-    return osmesa_copy(k);
-  }
+  if (k > 0)
+    if (const OsMesa& own = osmesa_copy(k); own.error.empty()) {
+      *used = k;
+      return own;
+    }
   *used = 0;
   const OsMesa& first = osmesa_copy(0);
   if (!first.error.empty()) throw RenderError(std::string(kCreateError) + first.error);

@@ -122,7 +122,7 @@ void FrameWriter::draw_loop(int k) {
   cv_.notify_all();
   render::FrameSettings settings = settings_;
   while (renderer) {
-    cv_.wait(lock, [&] { return !jobs_.empty() || closing_; });
+    cv_.wait(lock, [&] { return !jobs_.empty() || finished_; });
     if (jobs_.empty()) break;
     Job job = std::move(jobs_.front());
     jobs_.pop_front();
@@ -157,7 +157,7 @@ void FrameWriter::encode_loop() {
     Encoded job;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      cv_.wait(lock, [&] { return !encoded_.empty() || (drawing_ == 0 && closing_); });
+      cv_.wait(lock, [&] { return !encoded_.empty() || (drawing_ == 0 && finished_); });
       if (encoded_.empty()) return;
       job = std::move(encoded_.front());
       encoded_.pop_front();
@@ -219,7 +219,6 @@ void FrameWriter::finish() {
     std::lock_guard<std::mutex> lock(mutex_);
     if (finished_) return;
     finished_ = true;
-    closing_ = true;
   }
   cv_.notify_all();
   for (std::thread& t : drawers_)

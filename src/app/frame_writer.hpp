@@ -93,12 +93,11 @@ class FrameWriter {
   std::condition_variable cv_;
   std::deque<Job> jobs_;
   std::deque<Encoded> encoded_;
-  bool closing_ = false;  // no more jobs: the drawing threads end when jobs_ is empty
   int drawing_ = 0;       // drawing threads still running
   int ready_ = 0;         // drawing threads whose renderer is made (or failed)
   std::exception_ptr error_;
   long stop_at_ = std::numeric_limits<long>::max();
-  bool finished_ = false;
+  bool finished_ = false;  // no more jobs: the drawing threads end when jobs_ is empty
   std::vector<std::thread> drawers_;
   std::thread encoder_;
   void draw_loop(int k);  // drawing thread k, its context in instance k (gl_context.hpp)
