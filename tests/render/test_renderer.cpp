@@ -283,39 +283,54 @@ TEST(Renderer, TwoInstancesDrawingAtOnceMakeTheSamePictures) {
   }
 }
 
+// The culling tests' scene: ground and shadows on, a camera 5 m back looking slightly down at a
+// 0.6 m box at the origin; the light is the default (−0.4, −0.3, −1).
+struct CullingScene {
+  RenderOptions options = [] {
+    RenderOptions o = small(160, 120);
+    o.ground = true;
+    o.shadows = true;
+    return o;
+  }();
+  Camera camera = [] {
+    Camera c;
+    c.eye = Vec3(0, -5, 1.5);
+    c.target = Vec3(0, 0, 0.5);
+    c.fov_deg = 45;
+    return c;
+  }();
+  DrawItem box = item(DrawItem::Shape::Box, Vec3(0, 0, 0.5), Vec3(0.6, 0.6, 0.6), {0.8f, 0.3f, 0.2f, 1});
+  // A fresh renderer's picture of the items, with or without culling, and its counts.
+  Image picture(const std::vector<DrawItem>& items, bool culling, Renderer::FrameStats* stats) const {
+    RenderOptions o = options;
+    o.frustum_culling = culling;
+    Renderer r(o);
+    r.draw(items, camera);
+    *stats = r.stats();
+    return r.read();
+  }
+};
+
 // A sphere above and behind the picture's top edge (36° off the view axis, the vertical half field
 // of view 22.5°, its radius 3° of it) is outside the view frustum, but its shadow falls in the
 // picture (the light's direction (−0.4, −0.3, −1) takes (0.8, 0.6, 4) to (−0.8, −0.6, 0) on the
 // ground, 12.5° off the axis). Culled, it is not drawn in the main pass, yet the picture is the one
 // drawn without culling, shadow included; a box straddling the picture's left edge is kept.
 TEST(Renderer, ItemsOutsideTheViewAreNotDrawnButStillCastTheirShadows) {
-  RenderOptions o = small(160, 120);
-  o.ground = true;
-  o.shadows = true;
-  Camera camera;
-  camera.eye = Vec3(0, -5, 1.5);
-  camera.target = Vec3(0, 0, 0.5);
-  camera.fov_deg = 45;
-  const DrawItem box = item(DrawItem::Shape::Box, Vec3(0, 0, 0.5), Vec3(0.6, 0.6, 0.6), {0.8f, 0.3f, 0.2f, 1});
+  const CullingScene scene;
+  const DrawItem& box = scene.box;
   const DrawItem edge = item(DrawItem::Shape::Box, Vec3(-2.2, 0, 0.5), Vec3(0.6, 0.6, 0.6), {0.2f, 0.3f, 0.8f, 1});
   const DrawItem above = item(DrawItem::Shape::Sphere, Vec3(0.8, 0.6, 4.0), Vec3::Constant(0.6), {0.2f, 0.7f, 0.3f, 1});
-  const auto picture = [&](const std::vector<DrawItem>& items, bool culling, Renderer::FrameStats* stats) {
-    RenderOptions oo = o;
-    oo.frustum_culling = culling;
-    Renderer r(oo);
-    r.draw(items, camera);
-    *stats = r.stats();
-    return r.read();
-  };
   Renderer::FrameStats culled, kept, alone;
-  const Image with = picture({box, edge, above}, true, &culled);
-  const Image without_culling = picture({box, edge, above}, false, &kept);
-  const Image box_only = picture({box, edge}, true, &alone);
+  const Image with = scene.picture({box, edge, above}, true, &culled);
+  const Image without_culling = scene.picture({box, edge, above}, false, &kept);
+  const Image box_only = scene.picture({box, edge}, true, &alone);
   EXPECT_EQ(culled.culled, 1) << "the sphere above, not the box at the edge";
   EXPECT_EQ(kept.culled, 0);
   EXPECT_EQ(culled.triangles, alone.triangles) << "the culled sphere draws nothing in the main pass";
   EXPECT_GT(kept.triangles, culled.triangles);
-  EXPECT_EQ(culled.shadow_triangles, kept.shadow_triangles) << "every caster is in the shadow pass";
+  EXPECT_EQ(culled.shadow_culled, 0) << "its shadow falls in the picture";
+  EXPECT_EQ(culled.shadow_triangles, kept.shadow_triangles);
   EXPECT_TRUE(compare_images(with, without_culling).identical());
   const ImageDifference shadow = compare_images(with, box_only);
   EXPECT_GT(shadow.differing_pixels, 20) << "the sphere's shadow is in the picture";
@@ -325,22 +340,11 @@ TEST(Renderer, ItemsOutsideTheViewAreNotDrawnButStillCastTheirShadows) {
 // left, so it can shadow nothing in view. It is drawn in neither pass, and the picture — shadow map
 // included, which now spans only the casters that matter — is the one without it.
 TEST(Renderer, CastersWhoseShadowCannotReachTheViewAreLeftOutOfTheShadowPass) {
-  RenderOptions o = small(160, 120);
-  o.ground = true;
-  o.shadows = true;
-  Camera camera;
-  camera.eye = Vec3(0, -5, 1.5);
-  camera.target = Vec3(0, 0, 0.5);
-  camera.fov_deg = 45;
-  const DrawItem box = item(DrawItem::Shape::Box, Vec3(0, 0, 0.5), Vec3(0.6, 0.6, 0.6), {0.8f, 0.3f, 0.2f, 1});
+  const CullingScene scene;
   const DrawItem left = item(DrawItem::Shape::Sphere, Vec3(-8.0, 0.0, 0.5), Vec3::Constant(0.6), {0.2f, 0.7f, 0.3f, 1});
-  Renderer r(o);
-  r.draw({box}, camera);
-  const Image alone = r.read();
-  const Renderer::FrameStats s_alone = r.stats();
-  r.draw({box, left}, camera);
-  const Image with = r.read();
-  const Renderer::FrameStats s_with = r.stats();
+  Renderer::FrameStats s_alone, s_with;
+  const Image alone = scene.picture({scene.box}, true, &s_alone);
+  const Image with = scene.picture({scene.box, left}, true, &s_with);
   EXPECT_EQ(s_with.culled, 1);
   EXPECT_EQ(s_with.shadow_culled, 1);
   EXPECT_EQ(s_with.shadow_triangles, s_alone.shadow_triangles);

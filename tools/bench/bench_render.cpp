@@ -243,46 +243,18 @@ void vehicle_sizes(benchmark::internal::Benchmark* b) {
 // One link carrying a mesh of 1 310 720 triangles (an icosphere of 8 subdivisions, 1 m across) at
 // three distances from a 640×480 camera: near (filling the picture), at 10 m and at 40 m. Args: the
 // distance in m, level of detail on (1, the default) or off.
-void BM_MillionTriangles(benchmark::State& state) {
+DrawItem million_triangle_link() {
   DrawItem mesh;
   mesh.shape = DrawItem::Shape::Mesh;
   mesh.mesh_path = icosphere_stl(8);
   mesh.X_WG.p = Vec3(0.0, 0.0, 1.0);
   mesh.scale = Vec3::Constant(0.5);
   mesh.rgba = {0.85f, 0.6f, 0.2f, 1.0f};
-  const std::vector<DrawItem> items = {mesh};
-  Camera c;
-  c.target = mesh.X_WG.p;
-  c.eye = c.target + double(state.range(0)) * Vec3(0.6, -0.6, 0.52).normalized();
-  RenderOptions o;
-  o.level_of_detail = state.range(1) != 0;
-  Renderer r(o);
-  r.draw(items, c);  // loads, simplifies and uploads the mesh
-  r.finish();
-  for (auto _ : state) {
-    r.draw(items, c);
-    r.finish();
-  }
+  return mesh;
 }
 
-// The same link 2 m behind the camera (which looks away from it, upwards, the light shining down):
-// outside the view frustum, and its shadow cannot reach it either, so with culling (first arg 1,
-// the default) it is drawn in neither pass; without (0) it is drawn and clipped away. Level of
-// detail on (second arg 1) or off.
-void BM_MillionTrianglesBehind(benchmark::State& state) {
-  DrawItem mesh;
-  mesh.shape = DrawItem::Shape::Mesh;
-  mesh.mesh_path = icosphere_stl(8);
-  mesh.X_WG.p = Vec3(0.0, 0.0, 1.0);
-  mesh.scale = Vec3::Constant(0.5);
-  mesh.rgba = {0.85f, 0.6f, 0.2f, 1.0f};
-  const std::vector<DrawItem> items = {mesh};
-  Camera c;
-  c.eye = mesh.X_WG.p + 2.0 * Vec3(0.6, -0.6, 0.52).normalized();
-  c.target = c.eye + (c.eye - mesh.X_WG.p);
-  RenderOptions o;
-  o.frustum_culling = state.range(0) != 0;
-  o.level_of_detail = state.range(1) != 0;
+// Draws the items once (loads, simplifies and uploads the meshes), then times draws waited for.
+void time_draws(benchmark::State& state, const RenderOptions& o, const std::vector<DrawItem>& items, const Camera& c) {
   Renderer r(o);
   r.draw(items, c);
   r.finish();
@@ -291,6 +263,31 @@ void BM_MillionTrianglesBehind(benchmark::State& state) {
     r.finish();
   }
   state.counters["triangles"] = static_cast<double>(r.stats().triangles);
+}
+
+void BM_MillionTriangles(benchmark::State& state) {
+  const DrawItem mesh = million_triangle_link();
+  Camera c;
+  c.target = mesh.X_WG.p;
+  c.eye = c.target + double(state.range(0)) * Vec3(0.6, -0.6, 0.52).normalized();
+  RenderOptions o;
+  o.level_of_detail = state.range(1) != 0;
+  time_draws(state, o, {mesh}, c);
+}
+
+// The same link 2 m behind the camera (which looks away from it, upwards, the light shining down):
+// outside the view frustum, and its shadow cannot reach it either, so with culling (first arg 1,
+// the default) it is drawn in neither pass; without (0) it is drawn and clipped away. Level of
+// detail on (second arg 1) or off.
+void BM_MillionTrianglesBehind(benchmark::State& state) {
+  const DrawItem mesh = million_triangle_link();
+  Camera c;
+  c.eye = mesh.X_WG.p + 2.0 * Vec3(0.6, -0.6, 0.52).normalized();
+  c.target = c.eye + (c.eye - mesh.X_WG.p);
+  RenderOptions o;
+  o.frustum_culling = state.range(0) != 0;
+  o.level_of_detail = state.range(1) != 0;
+  time_draws(state, o, {mesh}, c);
 }
 
 BENCHMARK(BM_BuildScene)->Unit(benchmark::kMicrosecond);
