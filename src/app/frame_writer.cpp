@@ -47,7 +47,12 @@ FrameWriter::FrameWriter(const Model& model, const render::FrameSettings& settin
   for (const auto& e : fs::directory_iterator(frames_dir_))
     if (e.path().filename().string().rfind("frame_", 0) == 0 || e.path().filename().string().rfind("index.csv.tmp", 0) == 0)
       fs::remove(e.path());
-  if (draw_threads <= 0) draw_threads = std::thread::hardware_concurrency() >= 2 ? 2 : 1;
+  // Two drawing threads pay where drawing bounds the frame rate, on frames of up to a megapixel
+  // (J-turn, against one thread: 0.79–0.88× the wall time at 640×480, 0.80–0.83× at 960×540,
+  // 0.92× at 1280×720). On larger frames the one PNG encoder bounds it and a second context only
+  // adds its memory: 1.0× at 1920×1080 and 2560×1440; at 8192² 1.17× and 2.9 against 1.6 GB.
+  const long pixels = long(settings_.options.width) * settings_.options.height;
+  if (draw_threads <= 0) draw_threads = std::thread::hardware_concurrency() >= 2 && pixels <= (1L << 20) ? 2 : 1;
   // Each drawing thread makes its renderer (its GL context is current on that thread only); the
   // constructor waits for them, so that a context that cannot be made is an error here.
   std::exception_ptr failed;

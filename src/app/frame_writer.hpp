@@ -3,8 +3,8 @@
 // time); used by `loopsim run` (as an output sink) and `loopsim render` (from bodies.csv).
 //
 // frame() only queues the poses: frames are drawn by drawing threads, each with its own GL
-// context and renderer (two where the machine has two cores or more), and encoded and written by
-// one more thread. llvmpipe draws a frame in two phases that do not overlap within one context:
+// context and renderer (two where the machine has two cores or more and frames are up to a
+// megapixel), and encoded and written by one more thread. llvmpipe draws a frame in two phases that do not overlap within one context:
 // the calling thread transforms and bins the triangles, then its rasterizer threads shade the
 // tiles while the caller waits for the read-back; with a second context, in a copy of Mesa of its
 // own (render/gl_context.hpp: instances), one frame's binning, read-back and PNG run while the
@@ -43,7 +43,7 @@ class FrameWriter {
  public:
   // Creates DIR/frames (emptied of earlier frame_*.png) and the drawing threads' GL contexts (a
   // context that cannot be made throws here). draw_threads 0: two where the hardware has two
-  // threads or more, else one.
+  // threads or more and a frame has at most 2²⁰ pixels (frame_writer.cpp: where they pay), else one.
   FrameWriter(const Model& model, const render::FrameSettings& settings, const std::filesystem::path& dir,
               int draw_threads = 0);
   ~FrameWriter();  // finish()
